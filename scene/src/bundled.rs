@@ -1,0 +1,13 @@
+//! Case files bundled into the binary, so an installed `ecap-bench` runs them by name.
+
+/// `(name, TOML text)` of every bundled case.
+pub const CASES: &[(&str, &str)] = &[
+    ("fagan2012-psi45", include_str!("../../cases/fagan2012-psi45.toml")),
+    ("fagan2012-psi0", include_str!("../../cases/fagan2012-psi0.toml")),
+    ("fagan2012-psi0-hardening", include_str!("../../cases/fagan2012-psi0-hardening.toml")),
+];
+
+/// The bundled case of that name.
+pub fn find(name: &str) -> Option<&'static str> {
+    CASES.iter().find(|(n, _)| *n == name).map(|(_, t)| *t)
+}

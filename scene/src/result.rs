@@ -1,0 +1,299 @@
+//! The common result of a run (SPEC §4), written by both solvers and read by `compare`.
+//!
+//! Fields are plain structs of arrays. Points are SPH particles or FEM nodes; the
+//! [`Topology`] says which, and how to interpolate between them.
+
+use crate::timers::StageTimers;
+use serde::{Deserialize, Serialize};
+
+/// Which solver produced a result.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Hash, PartialOrd, Ord)]
+#[serde(rename_all = "snake_case")]
+pub enum Method {
+    /// Smoothed particle hydrodynamics.
+    Sph,
+    /// Implicit finite elements.
+    Fem,
+}
+
+impl Method {
+    /// Lower-case name (`sph`, `fem`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Sph => "sph",
+            Method::Fem => "fem",
+        }
+    }
+}
+
+impl std::fmt::Display for Method {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// How a run ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Status {
+    /// The full stroke was reached.
+    Completed,
+    /// The run stopped early; `RunResult::reason` says why.
+    Failed,
+    /// The solver does not exist yet.
+    NotImplemented,
+}
+
+/// Material points of one frame, as structs of arrays (one entry per point).
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct Points {
+    /// Reference (initial) position, mm.
+    pub reference: Vec<[f64; 2]>,
+    /// Current position, mm.
+    pub position: Vec<[f64; 2]>,
+    /// Velocity, mm/s (FEM: increment displacement over the increment's pseudo-time).
+    pub velocity: Vec<[f64; 2]>,
+    /// Accumulated equivalent plastic strain (PEEQ).
+    pub eps_p: Vec<f64>,
+    /// Cauchy stress `[xx, yy, zz, xy]`, MPa.
+    pub stress: Vec<[f64; 4]>,
+    /// Current volume per unit thickness (area), mm² (SPH: m/rho; FEM: nodal share).
+    pub volume: Vec<f64>,
+}
+
+impl Points {
+    /// Number of points.
+    pub fn len(&self) -> usize {
+        self.position.len()
+    }
+
+    /// Whether there are no points.
+    pub fn is_empty(&self) -> bool {
+        self.position.is_empty()
+    }
+}
+
+/// One saved state.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Frame {
+    /// Piston travel, mm.
+    pub stroke_mm: f64,
+    /// Piston travel over the case's stroke.
+    pub stroke_fraction: f64,
+    /// The material points.
+    pub points: Points,
+}
+
+/// How the points connect.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Discretisation {
+    /// SPH particles of spacing `spacing_mm`, smoothing length `smoothing_length_mm`.
+    Particles {
+        /// Initial spacing dx, mm.
+        spacing_mm: f64,
+        /// Smoothing length h, mm (kernel support 2h).
+        smoothing_length_mm: f64,
+    },
+    /// Bilinear quadrilaterals; node indices counter-clockwise in the reference state.
+    Mesh {
+        /// Element size, mm.
+        element_mm: f64,
+        /// Four node indices per element.
+        cells: Vec<[u32; 4]>,
+    },
+}
+
+/// Which points form the billet's surfaces (indices into [`Points`], fixed for the run).
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct Surfaces {
+    /// The initial lower (leading) face, ordered from the outer wall (x = -W) to the inner.
+    pub leading_face: Vec<u32>,
+    /// The whole reference perimeter, a closed loop ordered counter-clockwise.
+    pub boundary: Vec<u32>,
+}
+
+/// One sample of the force and energy history.
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct HistorySample {
+    /// Piston travel, mm.
+    pub stroke_mm: f64,
+    /// Piston force per unit thickness, N/mm (positive when pressing).
+    pub force_n_per_mm: f64,
+    /// Kinetic energy per unit thickness, N·mm/mm (0 for the quasi-static FEM).
+    pub kinetic: f64,
+    /// Plastic work per unit thickness, N·mm/mm.
+    pub plastic_work: f64,
+    /// Work done by the piston per unit thickness, N·mm/mm.
+    pub external_work: f64,
+}
+
+/// Cost of the run.
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct Cost {
+    /// Wall time of the solve, s.
+    pub wall_s: f64,
+    /// Time steps (SPH) or converged increments (FEM).
+    pub steps: u64,
+    /// Newton iterations (FEM; 0 for SPH).
+    pub iterations: u64,
+    /// Particles (SPH) or elements (FEM).
+    pub points: u64,
+    /// Degrees of freedom (FEM; 2 x particles for SPH).
+    pub dofs: u64,
+    /// Peak resident memory of the process, bytes.
+    pub peak_memory_bytes: u64,
+    /// Rayon threads used.
+    pub threads: usize,
+    /// Per-stage wall time.
+    pub stages: StageTimers,
+}
+
+/// Everything one run produced (SPEC §4).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct RunResult {
+    /// The method.
+    pub method: Method,
+    /// The case name.
+    pub case: String,
+    /// SPH spacing or FEM element size, mm.
+    pub resolution_mm: f64,
+    /// How the run ended.
+    pub status: Status,
+    /// Why it failed (empty when completed).
+    pub reason: String,
+    /// The case's stroke, mm.
+    pub stroke_mm: f64,
+    /// Stroke actually reached, mm.
+    pub stroke_reached_mm: f64,
+    /// How points connect.
+    pub discretisation: Discretisation,
+    /// Surface point sets.
+    pub surfaces: Surfaces,
+    /// Frames at the case's stroke fractions (and the last state reached on failure).
+    pub frames: Vec<Frame>,
+    /// Force and energy history.
+    pub history: Vec<HistorySample>,
+    /// Cost.
+    pub cost: Cost,
+}
+
+impl RunResult {
+    /// A result for a solver that is not available.
+    pub fn not_implemented(method: Method, case: &str, resolution_mm: f64, stroke_mm: f64) -> Self {
+        RunResult {
+            method,
+            case: case.to_string(),
+            resolution_mm,
+            status: Status::NotImplemented,
+            reason: format!("the {method} solver is not implemented yet"),
+            stroke_mm,
+            stroke_reached_mm: 0.0,
+            discretisation: Discretisation::Particles { spacing_mm: resolution_mm, smoothing_length_mm: 0.0 },
+            surfaces: Surfaces::default(),
+            frames: Vec::new(),
+            history: Vec::new(),
+            cost: Cost::default(),
+        }
+    }
+
+    /// The last frame, the state at the stroke reached.
+    pub fn final_frame(&self) -> Option<&Frame> {
+        self.frames.last()
+    }
+
+    /// The run's summary (the `summary.json` contract).
+    pub fn summary(&self) -> RunSummary {
+        RunSummary {
+            method: self.method,
+            case: self.case.clone(),
+            status: self.status,
+            reason: self.reason.clone(),
+            resolution_mm: self.resolution_mm,
+            stroke_mm: self.stroke_mm,
+            stroke_reached_mm: self.stroke_reached_mm,
+            wall_s: self.cost.wall_s,
+            steps: self.cost.steps,
+            iterations: self.cost.iterations,
+            points: self.cost.points,
+            dofs: self.cost.dofs,
+            threads: self.cost.threads,
+            peak_memory_bytes: self.cost.peak_memory_bytes,
+            max_kinetic_over_plastic_work: max_kinetic_over_plastic_work(&self.history),
+            mean_force_n_per_mm: mean_force(&self.history, self.stroke_mm),
+            stages_s: self.cost.stages.seconds.clone(),
+        }
+    }
+}
+
+/// The machine-readable summary of one run (`summary.json`; documented in README).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct RunSummary {
+    /// `sph` or `fem`.
+    pub method: Method,
+    /// Case name.
+    pub case: String,
+    /// `completed`, `failed` or `not_implemented`.
+    pub status: Status,
+    /// Why it failed (empty when completed).
+    pub reason: String,
+    /// SPH spacing or FEM element size, mm.
+    pub resolution_mm: f64,
+    /// The case's stroke, mm.
+    pub stroke_mm: f64,
+    /// Stroke reached, mm.
+    pub stroke_reached_mm: f64,
+    /// Solve wall time, s.
+    pub wall_s: f64,
+    /// Time steps or increments.
+    pub steps: u64,
+    /// Newton iterations (FEM).
+    pub iterations: u64,
+    /// Particles or elements.
+    pub points: u64,
+    /// Degrees of freedom.
+    pub dofs: u64,
+    /// Threads used.
+    pub threads: usize,
+    /// Peak resident memory, bytes.
+    pub peak_memory_bytes: u64,
+    /// Largest kinetic energy over plastic work once plastic work exceeds 1 % of its final
+    /// value (null before any yielding).
+    pub max_kinetic_over_plastic_work: Option<f64>,
+    /// Mean piston force over the second half of the stroke, N/mm (null if not reached).
+    pub mean_force_n_per_mm: Option<f64>,
+    /// Seconds per solver stage.
+    pub stages_s: std::collections::BTreeMap<String, f64>,
+}
+
+/// Largest kinetic/plastic-work ratio once plastic work exceeds 1 % of its final value.
+pub fn max_kinetic_over_plastic_work(history: &[HistorySample]) -> Option<f64> {
+    let last = history.last()?.plastic_work;
+    if last <= 0.0 {
+        return None;
+    }
+    history
+        .iter()
+        .filter(|s| s.plastic_work > 0.01 * last)
+        .map(|s| s.kinetic / s.plastic_work)
+        .fold(None, |m: Option<f64>, r| Some(m.map_or(r, |m| m.max(r))))
+}
+
+/// Mean piston force over the second half of the stroke (trapezoidal in stroke), N/mm;
+/// `None` unless the history covers at least 90 % of that half.
+pub fn mean_force(history: &[HistorySample], stroke_mm: f64) -> Option<f64> {
+    let from = 0.5 * stroke_mm;
+    let pts: Vec<_> = history.iter().filter(|s| s.stroke_mm >= from).collect();
+    if pts.len() < 2 {
+        return None;
+    }
+    let span = pts[pts.len() - 1].stroke_mm - pts[0].stroke_mm;
+    if span < 0.9 * (stroke_mm - from) {
+        return None;
+    }
+    let area: f64 = pts
+        .windows(2)
+        .map(|w| 0.5 * (w[0].force_n_per_mm + w[1].force_n_per_mm) * (w[1].stroke_mm - w[0].stroke_mm))
+        .sum();
+    Some(area / span)
+}
