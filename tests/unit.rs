@@ -1,1 +1,5 @@
-
+//! Unit tests: one module per crate (scene, compare), fast.
+mod unit {
+    mod compare;
+    mod scene;
+}

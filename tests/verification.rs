@@ -1,1 +1,6 @@
-
+//! Verification tests: physics against analytical or published values, per solver.
+mod verification {
+    mod compare;
+    mod fem;
+    mod sph;
+}

@@ -13,6 +13,11 @@ pub enum FemError {
 }
 
 /// Runs the scene with FEM at `settings.element_mm`.
-pub fn run(scene: &Scene, settings: &FemSettings, case: &str, _progress: &dyn Progress) -> Result<RunResult, FemError> {
+pub fn run(
+    scene: &Scene,
+    settings: &FemSettings,
+    case: &str,
+    _progress: &dyn Progress,
+) -> Result<RunResult, FemError> {
     Ok(RunResult::not_implemented(Method::Fem, case, settings.element_mm, scene.stroke))
 }

@@ -384,11 +384,7 @@ impl Scene {
     pub fn piston_travel(&self, t: f64) -> f64 {
         let tr = self.ramp_time();
         let v = self.piston_speed;
-        if t < tr {
-            0.5 * v * t * t / tr
-        } else {
-            self.ramp + v * (t - tr)
-        }
+        if t < tr { 0.5 * v * t * t / tr } else { self.ramp + v * (t - tr) }
     }
 
     /// Piston speed (mm/s) at time `t`.
@@ -401,11 +397,7 @@ impl Scene {
     pub fn time_at_travel(&self, travel: f64) -> f64 {
         let tr = self.ramp_time();
         let v = self.piston_speed;
-        if travel < self.ramp {
-            (2.0 * travel * tr / v).sqrt()
-        } else {
-            tr + (travel - self.ramp) / v
-        }
+        if travel < self.ramp { (2.0 * travel * tr / v).sqrt() } else { tr + (travel - self.ramp) / v }
     }
 }
 

@@ -290,11 +290,7 @@ impl Die {
         let (d, q, wall_normal) = best;
         let inside = self.contains(p);
         let sign = if inside { -1.0 } else { 1.0 };
-        let normal = if d > 1e-12 * self.width {
-            scale(sub(p, q), sign / d)
-        } else {
-            wall_normal
-        };
+        let normal = if d > 1e-12 * self.width { scale(sub(p, q), sign / d) } else { wall_normal };
         WallQuery { distance: sign * d, closest: q, normal }
     }
 
@@ -307,13 +303,7 @@ impl Die {
     pub fn outline(&self, extent: f64) -> Vec<Vec<Vec2>> {
         let w = self.width;
         let mut outer = vec![[-w, extent]];
-        outer.extend(arc_points(
-            [0.0, 0.0],
-            self.arc_radius,
-            self.arc_ends[0],
-            self.arc_ends[1],
-            self.psi,
-        ));
+        outer.extend(arc_points([0.0, 0.0], self.arc_radius, self.arc_ends[0], self.arc_ends[1], self.psi));
         outer.push(add(scale(self.exit_normal, w), scale(self.exit_dir, extent)));
         let mut inner = vec![[0.0, extent]];
         match self.fillet {

@@ -15,11 +15,7 @@ struct Check<'a> {
 
 impl Check<'_> {
     fn fail(&self, field: &str, reason: impl Into<String>) -> CaseError {
-        CaseError::Invalid {
-            path: self.origin.to_string(),
-            field: field.to_string(),
-            reason: reason.into(),
-        }
+        CaseError::Invalid { path: self.origin.to_string(), field: field.to_string(), reason: reason.into() }
     }
 
     fn finite(&self, field: &str, v: f64) -> Result<(), CaseError> {
@@ -37,7 +33,15 @@ impl Check<'_> {
     }
 
     /// A plausibility window that catches values given in the wrong unit.
-    fn unit_window(&self, field: &str, v: f64, lo: f64, hi: f64, unit: &str, hint: &str) -> Result<(), CaseError> {
+    fn unit_window(
+        &self,
+        field: &str,
+        v: f64,
+        lo: f64,
+        hi: f64,
+        unit: &str,
+        hint: &str,
+    ) -> Result<(), CaseError> {
         if v < lo || v > hi {
             Err(self.fail(
                 field,
@@ -52,8 +56,12 @@ impl Check<'_> {
 /// Checks the case and builds the scene in code units.
 pub fn validate(f: &CaseFile, origin: &str) -> Result<Scene, CaseError> {
     let c = Check { origin };
-    if f.name.trim().is_empty() || !f.name.chars().all(|ch| ch.is_ascii_alphanumeric() || "-_.".contains(ch)) {
-        return Err(c.fail("name", "must be non-empty and use only letters, digits, '-', '_' and '.' (it names the report folder)"));
+    if f.name.trim().is_empty() || !f.name.chars().all(|ch| ch.is_ascii_alphanumeric() || "-_.".contains(ch))
+    {
+        return Err(c.fail(
+            "name",
+            "must be non-empty and use only letters, digits, '-', '_' and '.' (it names the report folder)",
+        ));
     }
 
     // Die.
@@ -76,7 +84,9 @@ pub fn validate(f: &CaseFile, origin: &str) -> Result<Scene, CaseError> {
     let r_in = f.die.inner_radius_mm;
     c.non_negative("die.inner_radius_mm", r_in)?;
     if r_in > w {
-        return Err(c.fail("die.inner_radius_mm", format!("{r_in} mm is larger than the channel width {w} mm")));
+        return Err(
+            c.fail("die.inner_radius_mm", format!("{r_in} mm is larger than the channel width {w} mm"))
+        );
     }
     let die = Die::new(w, phi.to_radians(), psi.to_radians(), r_in);
 
@@ -84,7 +94,9 @@ pub fn validate(f: &CaseFile, origin: &str) -> Result<Scene, CaseError> {
     let bw = f.billet.width_mm;
     c.positive("billet.width_mm", bw)?;
     if bw > w * (1.0 + 1e-12) {
-        return Err(c.fail("billet.width_mm", format!("the billet ({bw} mm) is wider than the channel ({w} mm)")));
+        return Err(
+            c.fail("billet.width_mm", format!("the billet ({bw} mm) is wider than the channel ({w} mm)"))
+        );
     }
     let bl = f.billet.length_mm;
     c.positive("billet.length_mm", bl)?;
@@ -94,7 +106,10 @@ pub fn validate(f: &CaseFile, origin: &str) -> Result<Scene, CaseError> {
             c.finite("billet.y0_mm", y0)?;
             let corners = [[-w, y0], [-w + bw, y0]];
             if corners.iter().any(|&p| die.distance(p) > 1e-9 * w) {
-                return Err(c.fail("billet.y0_mm", format!("a billet with its lower face at y = {y0} mm pokes into the die")));
+                return Err(c.fail(
+                    "billet.y0_mm",
+                    format!("a billet with its lower face at y = {y0} mm pokes into the die"),
+                ));
             }
             y0
         }
@@ -104,19 +119,39 @@ pub fn validate(f: &CaseFile, origin: &str) -> Result<Scene, CaseError> {
     // Material.
     let m = &f.material;
     c.positive("material.density_kg_m3", m.density_kg_m3)?;
-    c.unit_window("material.density_kg_m3", m.density_kg_m3, 100.0, 30_000.0, "kg/m³", "is it in g/cm³ or t/mm³?")?;
+    c.unit_window(
+        "material.density_kg_m3",
+        m.density_kg_m3,
+        100.0,
+        30_000.0,
+        "kg/m³",
+        "is it in g/cm³ or t/mm³?",
+    )?;
     c.positive("material.youngs_modulus_mpa", m.youngs_modulus_mpa)?;
-    c.unit_window("material.youngs_modulus_mpa", m.youngs_modulus_mpa, 1.0, 2.0e6, "MPa", "is it in Pa or GPa?")?;
+    c.unit_window(
+        "material.youngs_modulus_mpa",
+        m.youngs_modulus_mpa,
+        1.0,
+        2.0e6,
+        "MPa",
+        "is it in Pa or GPa?",
+    )?;
     let nu = m.poisson_ratio;
     c.finite("material.poisson_ratio", nu)?;
     if nu <= -1.0 || nu >= 0.5 {
-        return Err(c.fail("material.poisson_ratio", format!("must be in (-1, 0.5) for a stable isotropic solid, got {nu}")));
+        return Err(c.fail(
+            "material.poisson_ratio",
+            format!("must be in (-1, 0.5) for a stable isotropic solid, got {nu}"),
+        ));
     }
     c.positive("material.yield_stress_mpa", m.yield_stress_mpa)?;
     if m.yield_stress_mpa >= m.youngs_modulus_mpa {
         return Err(c.fail(
             "material.yield_stress_mpa",
-            format!("{} MPa is not below Young's modulus {} MPa: units mixed up?", m.yield_stress_mpa, m.youngs_modulus_mpa),
+            format!(
+                "{} MPa is not below Young's modulus {} MPa: units mixed up?",
+                m.yield_stress_mpa, m.youngs_modulus_mpa
+            ),
         ));
     }
     c.non_negative("material.hardening_modulus_mpa", m.hardening_modulus_mpa)?;
@@ -149,7 +184,11 @@ pub fn validate(f: &CaseFile, origin: &str) -> Result<Scene, CaseError> {
     if mach > 0.05 {
         return Err(c.fail(
             "process.piston_speed_mm_s",
-            format!("{} mm/s is {:.1} % of the elastic wave speed: not a quasi-static pressing", p.piston_speed_mm_s, 100.0 * mach),
+            format!(
+                "{} mm/s is {:.1} % of the elastic wave speed: not a quasi-static pressing",
+                p.piston_speed_mm_s,
+                100.0 * mach
+            ),
         ));
     }
     c.non_negative("process.ramp_mm", p.ramp_mm)?;
@@ -159,7 +198,10 @@ pub fn validate(f: &CaseFile, origin: &str) -> Result<Scene, CaseError> {
     let mut frames = Vec::new();
     for (i, &fr) in p.frames.iter().enumerate() {
         if !(fr > 0.0 && fr <= 1.0) {
-            return Err(c.fail(&format!("process.frames[{i}]"), format!("stroke fractions must be in (0, 1], got {fr}")));
+            return Err(c.fail(
+                &format!("process.frames[{i}]"),
+                format!("stroke fractions must be in (0, 1], got {fr}"),
+            ));
         }
         frames.push(fr);
     }
@@ -171,7 +213,9 @@ pub fn validate(f: &CaseFile, origin: &str) -> Result<Scene, CaseError> {
     let s = &f.sph;
     c.positive("sph.smoothing_ratio", s.smoothing_ratio)?;
     if !(1.0..=2.5).contains(&s.smoothing_ratio) {
-        return Err(c.fail("sph.smoothing_ratio", format!("h/dx must be in [1, 2.5], got {}", s.smoothing_ratio)));
+        return Err(
+            c.fail("sph.smoothing_ratio", format!("h/dx must be in [1, 2.5], got {}", s.smoothing_ratio))
+        );
     }
     c.positive("sph.cfl", s.cfl)?;
     if s.cfl > 2.0 {
@@ -203,12 +247,26 @@ pub fn validate(f: &CaseFile, origin: &str) -> Result<Scene, CaseError> {
         let fld = format!("resolution.{name}.sph_spacing_mm");
         c.positive(&fld, r.sph_spacing_mm)?;
         if r.sph_spacing_mm > bw / 4.0 {
-            return Err(c.fail(&fld, format!("{} mm is larger than W/4 = {} mm: fewer than 4 particles across", r.sph_spacing_mm, bw / 4.0)));
+            return Err(c.fail(
+                &fld,
+                format!(
+                    "{} mm is larger than W/4 = {} mm: fewer than 4 particles across",
+                    r.sph_spacing_mm,
+                    bw / 4.0
+                ),
+            ));
         }
         let fld = format!("resolution.{name}.fem_element_mm");
         c.positive(&fld, r.fem_element_mm)?;
         if r.fem_element_mm > bw / 4.0 {
-            return Err(c.fail(&fld, format!("{} mm is larger than W/4 = {} mm: fewer than 4 elements across", r.fem_element_mm, bw / 4.0)));
+            return Err(c.fail(
+                &fld,
+                format!(
+                    "{} mm is larger than W/4 = {} mm: fewer than 4 elements across",
+                    r.fem_element_mm,
+                    bw / 4.0
+                ),
+            ));
         }
     }
     for (i, &v) in res.sph_ladder_mm.iter().enumerate() {
@@ -230,7 +288,10 @@ pub fn validate(f: &CaseFile, origin: &str) -> Result<Scene, CaseError> {
         c.finite("regions.abcd.from_mm", b.from_mm)?;
         c.finite("regions.abcd.to_mm", b.to_mm)?;
         if b.from_mm < 0.0 || b.to_mm > bl || b.from_mm >= b.to_mm {
-            return Err(c.fail("regions.abcd", format!("the band must satisfy 0 <= from_mm < to_mm <= billet length {bl} mm")));
+            return Err(c.fail(
+                "regions.abcd",
+                format!("the band must satisfy 0 <= from_mm < to_mm <= billet length {bl} mm"),
+            ));
         }
     }
     if let Some(t) = f.metrics.tip_tolerance_mm {
@@ -244,7 +305,10 @@ pub fn validate(f: &CaseFile, origin: &str) -> Result<Scene, CaseError> {
         c.finite(&format!("reference[{i}].value"), r.value)?;
         c.non_negative(&format!("reference[{i}].tolerance"), r.tolerance)?;
         if !["sph", "fem", "any"].contains(&r.method.as_str()) {
-            return Err(c.fail(&format!("reference[{i}].method"), format!("must be `sph`, `fem` or `any`, got `{}`", r.method)));
+            return Err(c.fail(
+                &format!("reference[{i}].method"),
+                format!("must be `sph`, `fem` or `any`, got `{}`", r.method),
+            ));
         }
         if r.source.trim().is_empty() {
             return Err(c.fail(&format!("reference[{i}].source"), "say where the value comes from"));

@@ -13,6 +13,11 @@ pub enum SphError {
 }
 
 /// Runs the scene with SPH at `settings.spacing_mm`.
-pub fn run(scene: &Scene, settings: &SphSettings, case: &str, _progress: &dyn Progress) -> Result<RunResult, SphError> {
+pub fn run(
+    scene: &Scene,
+    settings: &SphSettings,
+    case: &str,
+    _progress: &dyn Progress,
+) -> Result<RunResult, SphError> {
     Ok(RunResult::not_implemented(Method::Sph, case, settings.spacing_mm, scene.stroke))
 }
