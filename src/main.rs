@@ -1,1 +1,326 @@
-fn main() {}
+//! `ecap-bench`: equal channel angular pressing of a plane-strain billet through SPH and
+//! an implicit FEM reference, side by side.
+
+mod runner;
+
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand, ValueEnum};
+use ecap_scene::{Case, CaseError, Method, ResolutionName, Status};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// ECAP (equal channel angular pressing) benchmark: one plane-strain scene, a production
+/// SPH solver and an implicit updated-Lagrangian FEM reference, compared against each
+/// other, the paper (Fagan et al. 2012) and the analytical formulas.
+///
+/// CASE is a path to a TOML case file or the name of a bundled case (`ecap-bench cases`).
+/// Exit codes: 0 success, 1 a run or gate that failed, 2 bad usage or bad input.
+#[derive(Parser, Debug)]
+#[command(name = "ecap-bench", version, about, long_about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+enum MethodArg {
+    /// Smoothed particle hydrodynamics (explicit, mesh-free).
+    Sph,
+    /// Implicit finite elements (F-bar quadrilaterals, Newton–Raphson).
+    Fem,
+}
+
+impl From<MethodArg> for Method {
+    fn from(m: MethodArg) -> Method {
+        match m {
+            MethodArg::Sph => Method::Sph,
+            MethodArg::Fem => Method::Fem,
+        }
+    }
+}
+
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+enum ResolutionArg {
+    /// The case's fast resolution (CI, default).
+    Coarse,
+    /// The paper's resolution (SPH 0.25 mm, FEM 0.5 mm).
+    Paper,
+}
+
+impl From<ResolutionArg> for ResolutionName {
+    fn from(r: ResolutionArg) -> ResolutionName {
+        match r {
+            ResolutionArg::Coarse => ResolutionName::Coarse,
+            ResolutionArg::Paper => ResolutionName::Paper,
+        }
+    }
+}
+
+/// Options shared by every command that runs a solver.
+#[derive(clap::Args, Debug, Clone)]
+struct RunArgs {
+    /// Named resolution from the case file.
+    #[arg(long, value_enum, default_value = "coarse")]
+    resolution: ResolutionArg,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long)]
+    threads: Option<usize>,
+    /// No progress bars (for CI logs).
+    #[arg(long)]
+    quiet: bool,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// List the bundled cases and the user cases under ./cases.
+    Cases,
+    /// Validate a case and print its derived geometry and discretisation.
+    Check {
+        /// Case file or bundled case name.
+        case: String,
+    },
+    /// Run one method on a case and write DIR/summary.json, result.json and history.csv.
+    Run {
+        /// Case file or bundled case name.
+        case: String,
+        /// Which solver.
+        #[arg(long, value_enum)]
+        method: MethodArg,
+        /// Override the resolution: SPH spacing or FEM element size, mm.
+        #[arg(long)]
+        resolution_mm: Option<f64>,
+        /// Output folder (default: reports/<case>/runs/<method>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        #[command(flatten)]
+        run: RunArgs,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match dispatch(cli) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            if e.chain().any(|c| c.downcast_ref::<CaseError>().is_some()) {
+                ExitCode::from(2)
+            } else {
+                ExitCode::from(1)
+            }
+        }
+    }
+}
+
+fn set_threads(n: Option<usize>) -> Result<()> {
+    if let Some(n) = n {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global()
+            .context("setting up the thread pool")?;
+    }
+    Ok(())
+}
+
+fn dispatch(cli: Cli) -> Result<ExitCode> {
+    match cli.command {
+        Command::Cases => {
+            list_cases();
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Check { case } => {
+            let case = ecap_scene::resolve_case(&case)?;
+            print_check(&case);
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Run { case, method, resolution_mm, out, run } => {
+            let case = ecap_scene::resolve_case(&case)?;
+            set_threads(run.threads)?;
+            let method = Method::from(method);
+            let res = case.resolution(run.resolution.into());
+            let resolution_mm = resolution_mm.unwrap_or(match method {
+                Method::Sph => res.sph_spacing_mm,
+                Method::Fem => res.fem_element_mm,
+            });
+            if !(resolution_mm > 0.0 && resolution_mm <= case.scene.billet_width / 4.0) {
+                return Err(anyhow::Error::new(CaseError::Invalid {
+                    path: "--resolution-mm".into(),
+                    field: "resolution_mm".into(),
+                    reason: format!("must be in (0, W/4 = {} mm]", case.scene.billet_width / 4.0),
+                }));
+            }
+            let opts = runner::RunOptions { resolution_mm, quiet: run.quiet, fresh: true, cache_dir: None };
+            let result = runner::run_method(&case, method, &opts)?;
+            let dir = out.unwrap_or_else(|| {
+                PathBuf::from("reports").join(&case.file.name).join("runs").join(method.name())
+            });
+            runner::write_run_outputs(&result, &dir)?;
+            let s = result.summary();
+            println!(
+                "{method} {}: {} at {:.2}/{:.1} mm, {} steps, {:.1} s -> {}",
+                case.file.name,
+                status_name(s.status),
+                s.stroke_reached_mm,
+                s.stroke_mm,
+                s.steps,
+                s.wall_s,
+                dir.join("summary.json").display()
+            );
+            match s.status {
+                Status::Completed => Ok(ExitCode::SUCCESS),
+                Status::Failed | Status::NotImplemented => {
+                    eprintln!("{method} run {}: {}", status_name(s.status), s.reason);
+                    Ok(ExitCode::from(1))
+                }
+            }
+        }
+    }
+}
+
+fn status_name(s: Status) -> &'static str {
+    match s {
+        Status::Completed => "completed",
+        Status::Failed => "failed",
+        Status::NotImplemented => "not_implemented",
+    }
+}
+
+fn list_cases() {
+    println!("bundled cases:");
+    for (name, text) in ecap_scene::bundled::CASES {
+        match Case::parse(text, &format!("bundled:{name}")) {
+            Ok(c) => println!("  {name:<28} {}", c.file.description),
+            Err(e) => println!("  {name:<28} INVALID: {e}"),
+        }
+    }
+    let mut user: Vec<_> = std::fs::read_dir("cases")
+        .into_iter()
+        .flatten()
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .filter(|p| {
+            let stem = p.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+            ecap_scene::bundled::find(&stem).is_none()
+        })
+        .collect();
+    user.sort();
+    if !user.is_empty() {
+        println!("user cases (./cases):");
+        for p in user {
+            match Case::load(&p) {
+                Ok(c) => println!("  {:<28} {}", p.display(), c.file.description),
+                Err(e) => println!("  {:<28} INVALID: {e}", p.display()),
+            }
+        }
+    }
+}
+
+fn print_check(case: &Case) {
+    let s = &case.scene;
+    let g = s.die.geometry();
+    let f = &case.file;
+    println!("case {} ({})", f.name, case.origin);
+    println!("  {}", f.description);
+    println!("die");
+    println!(
+        "  W = {} mm, phi = {}°, psi = {}°, inner fillet {} mm",
+        s.die.width, f.die.channel_angle_deg, f.die.outer_angle_deg, s.die.r_inner
+    );
+    println!("  outer arc radius R = W / sin((phi+psi)/2) = {:.3} mm", g.arc_radius_mm);
+    println!(
+        "  arc ends ({:.3}, {:.3}) and ({:.3}, {:.3}) mm; sharp outer corner ({:.3}, {:.3}) mm",
+        g.arc_end_entry_mm[0],
+        g.arc_end_entry_mm[1],
+        g.arc_end_exit_mm[0],
+        g.arc_end_exit_mm[1],
+        g.sharp_outer_corner_mm[0],
+        g.sharp_outer_corner_mm[1]
+    );
+    println!("billet");
+    println!(
+        "  {} x {} mm, lower face at y0 = {:.3} mm ({}), piston starts at y = {:.3} mm",
+        s.billet_width,
+        s.billet_length,
+        s.billet_origin[1],
+        if f.billet.y0_mm.is_some() { "given" } else { "resting on the die" },
+        s.piston_start()
+    );
+    let m = &s.material;
+    println!("material");
+    println!(
+        "  rho = {} kg/m³, E = {} MPa, nu = {}, sigma_y0 = {} MPa, H = {} MPa",
+        f.material.density_kg_m3, m.youngs_modulus, m.poisson_ratio, m.yield_stress, m.hardening_modulus
+    );
+    println!(
+        "  G = {:.0} MPa, K = {:.0} MPa, P-wave speed {:.0} m/s",
+        m.shear_modulus(),
+        m.bulk_modulus(),
+        m.wave_speed() / 1000.0
+    );
+    println!("process");
+    println!(
+        "  stroke {} mm at {} m/s (ramp {} mm), frames at {:?} of the stroke",
+        s.stroke,
+        s.piston_speed / 1000.0,
+        s.ramp,
+        s.frames
+    );
+    println!("analytical (phi, psi of the die)");
+    let (phi, psi) = (s.die.phi, s.die.psi);
+    println!(
+        "  Iwahashi strain {:.4}, Alkorta-Gil Sevillano (Goforth) strain {:.4}, slip-line pressure {:.1} MPa ({:.0} N/mm)",
+        ecap_scene::iwahashi1996::iwahashi_strain(phi, psi),
+        ecap_scene::iwahashi1996::alkorta_strain(phi, psi),
+        ecap_scene::iwahashi1996::slip_line_pressure(m.yield_stress),
+        ecap_scene::iwahashi1996::slip_line_pressure(m.yield_stress) * s.die.width
+    );
+    for (label, r) in [("coarse", &f.resolution.coarse), ("paper", &f.resolution.paper)] {
+        let nx = (s.billet_width / r.sph_spacing_mm).round() as usize;
+        let ny = (s.billet_length / r.sph_spacing_mm).round() as usize;
+        let h = f.sph.smoothing_ratio * r.sph_spacing_mm;
+        let dt = f.sph.cfl * h / (m.wave_speed() + s.piston_speed);
+        let steps = s.time_at_travel(s.stroke) / dt;
+        let ex = (s.billet_width / r.fem_element_mm).round() as usize;
+        let ey = (s.billet_length / r.fem_element_mm).round() as usize;
+        println!("resolution {label}");
+        println!(
+            "  SPH dx = {} mm: {} x {} = {} particles, h = {:.3} mm, dt ≈ {:.3e} s, ≈ {:.0} steps for the stroke",
+            r.sph_spacing_mm,
+            nx,
+            ny,
+            nx * ny,
+            h,
+            dt,
+            steps
+        );
+        println!(
+            "  FEM h = {} mm: {} x {} = {} elements, {} nodes, {} dofs",
+            r.fem_element_mm,
+            ex,
+            ey,
+            ex * ey,
+            (ex + 1) * (ey + 1),
+            2 * (ex + 1) * (ey + 1)
+        );
+    }
+    if let Some(b) = &f.regions.abcd {
+        println!("regions");
+        println!("  ABCD band: {} to {} mm above the initial lower face", b.from_mm, b.to_mm);
+    }
+    println!(
+        "metrics: tip tolerance {:.3} mm; gate |tip_SPH - tip_FEM|/tip_FEM <= {}",
+        case.tip_tolerance(),
+        f.gate.tip_height_rel_tolerance
+    );
+    for r in &f.references {
+        println!(
+            "  reference {} ({}) = {} ± {:.0} %: {}",
+            r.metric,
+            r.method,
+            r.value,
+            100.0 * r.tolerance,
+            r.source
+        );
+    }
+}

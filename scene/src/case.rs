@@ -285,17 +285,11 @@ pub struct Band {
 }
 
 /// Metric options.
-#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq, Default)]
 #[serde(deny_unknown_fields, default)]
 pub struct MetricSpec {
     /// Tip tolerance in mm (SPEC §5.1; default 0.05 W).
     pub tip_tolerance_mm: Option<f64>,
-}
-
-impl Default for MetricSpec {
-    fn default() -> Self {
-        MetricSpec { tip_tolerance_mm: None }
-    }
 }
 
 /// The CI gate.

@@ -258,20 +258,18 @@ impl Die {
                 }
             }
         }
-        if !inside {
-            if let Some((t1, t2, c)) = self.fillet {
-                // Die material removed by the fillet: quadrilateral O-T1-C-T2 outside the circle.
-                let in_quad = cross(t1, p) <= 0.0
-                    && cross(sub(c, t1), sub(p, t1)) <= 0.0
-                    && cross(sub(t2, c), sub(p, c)) <= 0.0
-                    && cross(scale(t2, -1.0), sub(p, t2)) <= 0.0;
-                let in_quad_ccw = cross(t1, p) >= 0.0
-                    && cross(sub(c, t1), sub(p, t1)) >= 0.0
-                    && cross(sub(t2, c), sub(p, c)) >= 0.0
-                    && cross(scale(t2, -1.0), sub(p, t2)) >= 0.0;
-                if (in_quad || in_quad_ccw) && norm(sub(p, c)) >= self.r_inner {
-                    inside = true;
-                }
+        if !inside && let Some((t1, t2, c)) = self.fillet {
+            // Die material removed by the fillet: quadrilateral O-T1-C-T2 outside the circle.
+            let in_quad = cross(t1, p) <= 0.0
+                && cross(sub(c, t1), sub(p, t1)) <= 0.0
+                && cross(sub(t2, c), sub(p, c)) <= 0.0
+                && cross(scale(t2, -1.0), sub(p, t2)) <= 0.0;
+            let in_quad_ccw = cross(t1, p) >= 0.0
+                && cross(sub(c, t1), sub(p, t1)) >= 0.0
+                && cross(sub(t2, c), sub(p, c)) >= 0.0
+                && cross(scale(t2, -1.0), sub(p, t2)) >= 0.0;
+            if (in_quad || in_quad_ccw) && norm(sub(p, c)) >= self.r_inner {
+                inside = true;
             }
         }
         inside

@@ -6,6 +6,7 @@ pub mod bundled;
 pub mod case;
 pub mod die;
 pub mod error;
+pub mod io;
 pub mod iwahashi1996;
 pub mod material;
 pub mod progress;

@@ -1,0 +1,130 @@
+//! Running one method on one case: thread pool, progress bar, result cache, run outputs.
+
+use anyhow::{Context, Result};
+use ecap_scene::io::write_atomic;
+use ecap_scene::{Case, Method, Progress, RunResult};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::hash::{Hash, Hasher};
+use std::path::{Path, PathBuf};
+
+/// How to run: resolution override, threads, output and cache behaviour.
+#[derive(Clone, Debug)]
+pub struct RunOptions {
+    /// SPH spacing or FEM element size in mm (from the named resolution unless overridden).
+    pub resolution_mm: f64,
+    /// Hide the progress bar.
+    pub quiet: bool,
+    /// Ignore cached results.
+    pub fresh: bool,
+    /// Cache folder (`None`: no caching).
+    pub cache_dir: Option<PathBuf>,
+}
+
+/// A progress bar over the piston stroke (hidden when quiet or not a terminal).
+pub struct Bar(ProgressBar);
+
+impl Bar {
+    /// A bar labelled with the method, drawn unless `quiet`.
+    pub fn new(label: &str, total_mm: f64, quiet: bool) -> Self {
+        let pb = if quiet { ProgressBar::hidden() } else { ProgressBar::new((total_mm * 1000.0) as u64) };
+        pb.set_style(
+            ProgressStyle::with_template("{prefix:>4} [{elapsed_precise}] {wide_bar} {msg} (ETA {eta})")
+                .expect("static template"),
+        );
+        pb.set_prefix(label.to_string());
+        Bar(pb)
+    }
+
+    /// Finishes and clears the bar.
+    pub fn finish(&self) {
+        self.0.finish_and_clear();
+    }
+}
+
+impl Progress for Bar {
+    fn update(&self, reached_mm: f64, total_mm: f64, message: &str) {
+        self.0.set_position((reached_mm.max(0.0) * 1000.0) as u64);
+        self.0.set_message(format!("{reached_mm:.2}/{total_mm:.1} mm {message}"));
+    }
+}
+
+/// Cache key: the case as written, the method, its settings at this resolution, and the
+/// running executable (so a rebuilt solver never reuses a stale result).
+fn cache_key(case: &Case, method: Method, resolution_mm: f64) -> Result<String> {
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    toml::to_string(&case.file).context("serialising the case for the cache key")?.hash(&mut h);
+    method.name().hash(&mut h);
+    resolution_mm.to_bits().hash(&mut h);
+    if let Ok(exe) = std::env::current_exe()
+        && let Ok(bytes) = std::fs::read(exe)
+    {
+        bytes.hash(&mut h);
+    }
+    Ok(format!("{:016x}", h.finish()))
+}
+
+/// Runs `method` on `case` (or loads the cached result) in the current rayon pool.
+pub fn run_method(case: &Case, method: Method, opts: &RunOptions) -> Result<RunResult> {
+    let name = &case.file.name;
+    let cache_file = match &opts.cache_dir {
+        Some(dir) => Some(dir.join(format!(
+            "{}-{}-{}.json",
+            method.name(),
+            opts.resolution_mm,
+            cache_key(case, method, opts.resolution_mm)?
+        ))),
+        None => None,
+    };
+    if let Some(path) = &cache_file
+        && !opts.fresh
+        && path.is_file()
+    {
+        let text = std::fs::read_to_string(path)?;
+        if let Ok(result) = serde_json::from_str::<RunResult>(&text) {
+            if !opts.quiet {
+                eprintln!("{method}: reusing cached result {}", path.display());
+            }
+            return Ok(result);
+        }
+    }
+    let bar = Bar::new(method.name(), case.scene.stroke, opts.quiet);
+    let result = match method {
+        Method::Sph => {
+            let mut s = case.file.sph.clone();
+            s.spacing_mm = opts.resolution_mm;
+            ecap_sph::run(&case.scene, &s, name, &bar).context("SPH run")?
+        }
+        Method::Fem => {
+            let mut s = case.file.fem.clone();
+            s.element_mm = opts.resolution_mm;
+            ecap_fem::run(&case.scene, &s, name, &bar).context("FEM run")?
+        }
+    };
+    bar.finish();
+    if let Some(path) = &cache_file
+        && result.status != ecap_scene::Status::NotImplemented
+    {
+        write_atomic(path, &serde_json::to_vec(&result)?)
+            .with_context(|| format!("writing the cache {}", path.display()))?;
+    }
+    Ok(result)
+}
+
+/// Writes a single run's outputs: `summary.json`, `result.json`, `history.csv`.
+pub fn write_run_outputs(result: &RunResult, dir: &Path) -> Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let summary = serde_json::to_vec_pretty(&result.summary())?;
+    write_atomic(&dir.join("summary.json"), &summary)?;
+    write_atomic(&dir.join("result.json"), &serde_json::to_vec(result)?)?;
+    let mut csv = String::from(
+        "stroke_mm,force_n_per_mm,kinetic_nmm_per_mm,plastic_work_nmm_per_mm,external_work_nmm_per_mm\n",
+    );
+    for s in &result.history {
+        csv.push_str(&format!(
+            "{},{},{},{},{}\n",
+            s.stroke_mm, s.force_n_per_mm, s.kinetic, s.plastic_work, s.external_work
+        ));
+    }
+    write_atomic(&dir.join("history.csv"), csv.as_bytes())?;
+    Ok(())
+}
