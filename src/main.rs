@@ -1,7 +1,7 @@
 //! `ecap-bench`: equal channel angular pressing of a plane-strain billet through SPH and
 //! an implicit FEM reference, side by side.
 
-mod runner;
+use ecap_bench::runner;
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};

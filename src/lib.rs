@@ -1,0 +1,5 @@
+//! Orchestration behind the `ecap-bench` binary: running methods with a cache, the
+//! comparison command, and the resolution and stability studies.
+
+pub mod convergence;
+pub mod runner;
