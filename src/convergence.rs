@@ -13,7 +13,8 @@ pub struct Richardson {
 
 /// Fits `f = f* + C h^p` through three `(h, f)` pairs (any order, distinct h).
 pub fn richardson(points: &[(f64, f64)]) -> Option<Richardson> {
-    let mut pts: Vec<(f64, f64)> = points.iter().copied().filter(|(h, f)| h.is_finite() && f.is_finite()).collect();
+    let mut pts: Vec<(f64, f64)> =
+        points.iter().copied().filter(|(h, f)| h.is_finite() && f.is_finite()).collect();
     pts.sort_by(|a, b| a.0.total_cmp(&b.0));
     if pts.len() < 3 {
         return None;
