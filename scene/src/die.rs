@@ -10,29 +10,9 @@
 //! and positive inside the die; the normal is the gradient, pointing out of the channel
 //! into the wall.
 
+pub use crate::vec2::Vec2;
+use crate::vec2::{add, cross, dot, norm, scale, sub};
 use serde::Serialize;
-
-/// A 2D point or vector in mm.
-pub type Vec2 = [f64; 2];
-
-fn sub(a: Vec2, b: Vec2) -> Vec2 {
-    [a[0] - b[0], a[1] - b[1]]
-}
-fn add(a: Vec2, b: Vec2) -> Vec2 {
-    [a[0] + b[0], a[1] + b[1]]
-}
-fn scale(a: Vec2, s: f64) -> Vec2 {
-    [a[0] * s, a[1] * s]
-}
-fn dot(a: Vec2, b: Vec2) -> f64 {
-    a[0] * b[0] + a[1] * b[1]
-}
-fn cross(a: Vec2, b: Vec2) -> f64 {
-    a[0] * b[1] - a[1] * b[0]
-}
-fn norm(a: Vec2) -> f64 {
-    dot(a, a).sqrt()
-}
 
 /// One smooth piece of the die wall.
 #[derive(Clone, Copy, Debug)]

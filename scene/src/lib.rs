@@ -13,10 +13,11 @@ pub mod progress;
 pub mod result;
 pub mod timers;
 pub mod validate;
+pub mod vec2;
 pub mod wilkins_return;
 
 pub use case::{Case, CaseFile, Element, FemSettings, Kernel, ResolutionName, Scene, SphSettings};
-pub use die::{Die, Piston, Vec2, WallQuery};
+pub use die::{Die, Piston, WallQuery};
 pub use error::CaseError;
 pub use material::Material;
 pub use progress::{Progress, Quiet};
@@ -24,6 +25,7 @@ pub use result::{
     Cost, Discretisation, Frame, HistorySample, Method, Points, RunResult, RunSummary, Status, Surfaces,
 };
 pub use timers::StageTimers;
+pub use vec2::Vec2;
 
 /// Resolves CASE as given on the command line: a path to a TOML file, else a bundled case
 /// name, else `cases/<name>.toml` under the current directory.
