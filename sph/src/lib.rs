@@ -1,6 +1,24 @@
 //! Updated-Lagrangian elastoplastic SPH for the ECAP billet in plane strain (SPEC §2).
+//!
+//! [`run`] presses the case's billet through the die. The pieces are public so tests and
+//! studies can build other scenes: a [`Body`] of particles, [`Wall`]s (the die, flat
+//! plates), a [`Setup`] and the [`Simulation`] that steps it.
 
-use ecap_scene::{Method, Progress, RunResult, Scene, SphSettings};
+pub mod body;
+pub mod cell_list;
+pub mod ecap;
+pub mod gray2001_artificial_stress;
+pub mod jaumann;
+pub mod kernel;
+pub mod monaghan1992_viscosity;
+pub mod simulation;
+pub mod walls;
+
+pub use body::Body;
+pub use ecap::run;
+pub use simulation::{Failure, Setup, Simulation};
+pub use walls::{Motion, Wall};
+
 use thiserror::Error;
 
 /// Errors that prevent an SPH run from starting (a run that goes unstable is a
@@ -10,14 +28,4 @@ pub enum SphError {
     /// Settings that cannot be used.
     #[error("SPH settings: {0}")]
     Settings(String),
-}
-
-/// Runs the scene with SPH at `settings.spacing_mm`.
-pub fn run(
-    scene: &Scene,
-    settings: &SphSettings,
-    case: &str,
-    _progress: &dyn Progress,
-) -> Result<RunResult, SphError> {
-    Ok(RunResult::not_implemented(Method::Sph, case, settings.spacing_mm, scene.stroke))
 }

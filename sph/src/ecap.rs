@@ -1,0 +1,148 @@
+//! The ECAP run: the billet on the die, pressed by the piston to the case's stroke, with
+//! frames, the force and energy history, cost and status in the common result (SPEC §4).
+
+use crate::SphError;
+use crate::body::Body;
+use crate::simulation::{Setup, Simulation};
+use crate::walls::{Motion, Wall};
+use ecap_scene::{
+    Cost, Discretisation, Frame, HistorySample, Method, Points, Progress, RunResult, Scene, SphSettings,
+    Status, Surfaces,
+};
+use std::time::Instant;
+
+/// History sampling interval in piston travel, mm (a sample at least every 0.05 mm).
+pub const HISTORY_INTERVAL_MM: f64 = 0.05;
+
+/// Progress callback interval, steps.
+const PROGRESS_EVERY: u64 = 200;
+
+/// Index of the piston in the ECAP wall list (the die is 0).
+pub const PISTON: usize = 1;
+
+/// The billet, die and piston of `scene` at `settings.spacing_mm`.
+pub fn setup(scene: &Scene, settings: &SphSettings) -> Setup {
+    let body =
+        Body::rectangle(scene.billet_origin, scene.billet_width, scene.billet_length, settings.spacing_mm);
+    let w = scene.die.width;
+    let piston = Wall::Plate {
+        point: [-0.5 * w, scene.piston_start()],
+        normal: [0.0, 1.0],
+        motion: Motion { speed: scene.piston_speed, ramp_time: scene.ramp_time() },
+    };
+    Setup {
+        material: scene.material,
+        settings: settings.clone(),
+        body,
+        walls: vec![Wall::Die(scene.die.clone()), piston],
+    }
+}
+
+/// The state of `sim` as a frame.
+pub fn frame(sim: &Simulation, stroke_mm: f64, stroke_total: f64) -> Frame {
+    let n = sim.len();
+    Frame {
+        stroke_mm,
+        stroke_fraction: stroke_mm / stroke_total,
+        points: Points {
+            reference: sim.reference().to_vec(),
+            position: sim.positions().to_vec(),
+            velocity: sim.velocities().to_vec(),
+            eps_p: sim.plastic_strain().to_vec(),
+            stress: (0..n).map(|a| sim.stress(a)).collect(),
+            volume: (0..n).map(|a| sim.volume(a)).collect(),
+        },
+    }
+}
+
+/// Presses the billet through the die (the entry point the binary calls).
+pub fn run(
+    scene: &Scene,
+    settings: &SphSettings,
+    case: &str,
+    progress: &dyn Progress,
+) -> Result<RunResult, SphError> {
+    let start = Instant::now();
+    let setup = setup(scene, settings);
+    let surfaces = Surfaces { leading_face: setup.body.lower_face(), boundary: setup.body.perimeter() };
+    let mut sim = Simulation::new(setup)?;
+    let stroke = scene.stroke;
+    let t_end = scene.time_at_travel(stroke);
+    let frame_times: Vec<f64> = scene.frames.iter().map(|f| scene.time_at_travel(f * stroke)).collect();
+    let mut next_frame = 0;
+    let mut frames = Vec::with_capacity(scene.frames.len() + 1);
+    let mut history = Vec::with_capacity((stroke / HISTORY_INTERVAL_MM) as usize + 16);
+    let sample = |sim: &Simulation, force: f64| HistorySample {
+        stroke_mm: sim.wall_travel(PISTON),
+        force_n_per_mm: force,
+        kinetic: sim.kinetic_energy(),
+        plastic_work: sim.plastic_work(),
+        external_work: sim.external_work(),
+    };
+    history.push(sample(&sim, 0.0));
+    let (mut last_travel, mut last_work) = (0.0, 0.0);
+    let mut output_s = 0.0;
+    let mut failure = None;
+    while sim.time() < t_end * (1.0 - 1e-12) {
+        let target = frame_times.get(next_frame).copied().unwrap_or(t_end).min(t_end);
+        if let Err(f) = sim.step(target - sim.time()) {
+            failure = Some(f);
+            break;
+        }
+        let t_out = Instant::now();
+        let travel = sim.wall_travel(PISTON);
+        let at_end = sim.time() >= t_end * (1.0 - 1e-12);
+        if travel - last_travel >= HISTORY_INTERVAL_MM || at_end {
+            // Force averaged over the interval: the piston's work over its travel.
+            let work = sim.wall_work(PISTON);
+            history.push(sample(&sim, (work - last_work) / (travel - last_travel)));
+            (last_travel, last_work) = (travel, work);
+        }
+        while next_frame < frame_times.len() && sim.time() >= frame_times[next_frame] * (1.0 - 1e-12) {
+            frames.push(frame(&sim, travel, stroke));
+            next_frame += 1;
+        }
+        if sim.steps() % PROGRESS_EVERY == 0 {
+            progress.update(travel, stroke, &format!("step {} dt {:.2e} s", sim.steps(), sim.stable_dt()));
+        }
+        output_s += t_out.elapsed().as_secs_f64();
+    }
+    let reached = sim.wall_travel(PISTON);
+    let (status, reason) = match failure {
+        Some(f) => {
+            frames.push(frame(&sim, reached, stroke));
+            (Status::Failed, f.reason)
+        }
+        None => (Status::Completed, String::new()),
+    };
+    progress.update(reached, stroke, "done");
+    let mut stages = sim.stage_timers();
+    stages.add(ecap_scene::timers::stage::OUTPUT, output_s);
+    let n = sim.len() as u64;
+    Ok(RunResult {
+        method: Method::Sph,
+        case: case.to_string(),
+        resolution_mm: settings.spacing_mm,
+        status,
+        reason,
+        stroke_mm: stroke,
+        stroke_reached_mm: reached,
+        discretisation: Discretisation::Particles {
+            spacing_mm: settings.spacing_mm,
+            smoothing_length_mm: sim.smoothing_length(),
+        },
+        surfaces,
+        frames,
+        history,
+        cost: Cost {
+            wall_s: start.elapsed().as_secs_f64(),
+            steps: sim.steps(),
+            iterations: 0,
+            points: n,
+            dofs: 2 * n,
+            peak_memory_bytes: ecap_scene::timers::peak_memory_bytes(),
+            threads: rayon::current_num_threads(),
+            stages,
+        },
+    })
+}
