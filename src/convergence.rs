@@ -3,7 +3,7 @@
 /// `f(h) = f* + C h^p` fitted through the three finest rungs: the observed order `p`, the
 /// extrapolated value `f*` and `C`. `None` when the three are not monotone (no asymptotic
 /// range) or degenerate.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct Richardson {
     /// Observed order p.
     pub order: f64,
