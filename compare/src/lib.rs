@@ -1,1 +1,27 @@
 //! Metrics, figures, report and CI gate comparing an SPH and an FEM ECAP result (SPEC §5).
+//!
+//! Entry points: [`report::write_report`] (compute every metric, write the report folder,
+//! return the [`ComparisonSummary`]) and [`gate::gate`] (the CI verdict from a summary).
+
+pub mod abcd;
+pub mod atomic;
+pub mod effective_angle;
+pub mod error;
+pub mod field;
+pub mod figures;
+pub mod gate;
+pub mod geometry;
+pub mod homogeneity;
+pub mod metrics;
+pub mod outline;
+pub mod report;
+pub mod shear_angle;
+pub mod summary;
+pub mod tables;
+pub mod tip_height;
+pub mod vtk;
+
+pub use error::CompareError;
+pub use gate::gate;
+pub use report::write_report;
+pub use summary::{Comparison, ComparisonSummary, MetricEntry, compare_runs};

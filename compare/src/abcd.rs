@@ -1,0 +1,50 @@
+//! Average equivalent plastic strain over the ABCD band (SPEC §5.3).
+
+use crate::geometry::cross;
+use ecap_scene::case::Band;
+use ecap_scene::{Die, Frame, Vec2};
+use serde::{Deserialize, Serialize};
+
+/// Whether `p` is past the corner: on the exit side of the line through the inner and the
+/// sharp outer corner (the Segal shear plane).
+pub fn past_corner(die: &Die, p: Vec2) -> bool {
+    let c = die.geometry().sharp_outer_corner_mm;
+    // Same orientation test as `Die::contains`: the entry channel is where cross(c, p) <= 0.
+    cross(c, p) > 0.0
+}
+
+/// Volume-weighted PEEQ of the band and how much of it has passed the corner.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AbcdStrain {
+    /// `Σ V_i eps_i / Σ V_i` over the band's points.
+    pub mean: f64,
+    /// Points in the band.
+    pub points: usize,
+    /// Volume fraction of the band that is past the corner (1 for the SPEC's intent).
+    pub fraction_past_corner: f64,
+}
+
+/// Average equivalent plastic strain over the band of material initially `band.from_mm`
+/// to `band.to_mm` above the billet's lower face at height `lower_face_y` (reference
+/// coordinates, the full width): `Σ V_i eps_p,i / Σ V_i` with the current point volumes
+/// (equal weights if the volumes are missing). `None` if the band holds no point.
+pub fn abcd_strain(frame: &Frame, band: Band, lower_face_y: f64, die: &Die) -> Option<AbcdStrain> {
+    let pts = &frame.points;
+    let use_vol = pts.volume.len() == pts.len() && pts.volume.iter().any(|v| *v > 0.0);
+    let (mut sv, mut se, mut sp, mut n) = (0.0, 0.0, 0.0, 0usize);
+    for i in 0..pts.len() {
+        let (Some(r), Some(e)) = (pts.reference.get(i), pts.eps_p.get(i)) else { continue };
+        let h = r[1] - lower_face_y;
+        if h < band.from_mm || h > band.to_mm {
+            continue;
+        }
+        let v = if use_vol { pts.volume[i].max(0.0) } else { 1.0 };
+        sv += v;
+        se += v * e;
+        if past_corner(die, pts.position[i]) {
+            sp += v;
+        }
+        n += 1;
+    }
+    (n > 0 && sv > 0.0).then(|| AbcdStrain { mean: se / sv, points: n, fraction_past_corner: sp / sv })
+}

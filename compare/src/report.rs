@@ -1,0 +1,421 @@
+//! The report folder: `report.md`, figures (PNG + SVG), `summary.json`, CSV tables and VTU
+//! files of each method's final state. Every file is written atomically (temp + rename);
+//! `report.md` is written last.
+
+use crate::error::CompareError;
+use crate::field::{FieldMap, FieldSampler, Grid, sample_on_grid, union_bbox};
+use crate::figures::{
+    ColourScale, FEM_COLOUR, FieldFigure, ForceCurve, ForceFigure, FrontEndCurve, FrontEndFigure, Panel,
+    SPH_COLOUR, TipFigure, diverging, render, viridis,
+};
+use crate::metrics::{MethodMetrics, resolution_mm};
+use crate::summary::{Comparison, ComparisonSummary, METRICS, compare_runs};
+use ecap_scene::{Case, Discretisation, RunResult, Status};
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// Figure files (without extension) of a report.
+pub const FIGURES: &[&str] =
+    &["fig2_strain_fields", "fig2_strain_difference", "fig3_front_end", "fig8_force", "tip_height_vs_stroke"];
+
+/// Largest number of cells across a map figure (keeps the SVGs small).
+const FIGURE_CELLS_ACROSS: f64 = 260.0;
+
+/// Computes every metric of `sph` and `fem` on `case` and writes the report folder
+/// `out_dir` (created if needed); returns the summary also written as `summary.json`.
+pub fn write_report(
+    case: &Case,
+    sph: &RunResult,
+    fem: &RunResult,
+    out_dir: &Path,
+) -> Result<ComparisonSummary, CompareError> {
+    std::fs::create_dir_all(out_dir).map_err(|e| CompareError::io(out_dir, e))?;
+    let cmp = compare_runs(case, sph, fem);
+    write_figures(case, sph, fem, &cmp, out_dir)?;
+    crate::tables::write_metrics(&out_dir.join("metrics.csv"), &cmp.summary)?;
+    crate::tables::write_force(&out_dir.join("force_history.csv"), &[sph, fem])?;
+    crate::tables::write_leading_faces(&out_dir.join("leading_face.csv"), &[&cmp.sph, &cmp.fem])?;
+    crate::tables::write_tip_vs_stroke(&out_dir.join("tip_height_vs_stroke.csv"), &[&cmp.sph, &cmp.fem])?;
+    for r in [sph, fem] {
+        if let Some(f) = r.final_frame().filter(|f| !f.points.is_empty()) {
+            crate::vtk::write_vtu(&out_dir.join(format!("{}_final.vtu", r.method.name())), r, f)?;
+        }
+    }
+    let json = serde_json::to_string_pretty(&cmp.summary)?;
+    crate::atomic::write(&out_dir.join("summary.json"), json.as_bytes())?;
+    let md = markdown(case, sph, fem, &cmp);
+    crate::atomic::write(&out_dir.join("report.md"), md.as_bytes())?;
+    Ok(cmp.summary)
+}
+
+fn final_sampler(r: &RunResult) -> Option<FieldSampler> {
+    r.final_frame().and_then(|f| FieldSampler::eps_p(r, f))
+}
+
+fn status_word(s: Status) -> &'static str {
+    match s {
+        Status::Completed => "completed",
+        Status::Failed => "failed",
+        Status::NotImplemented => "not implemented",
+    }
+}
+
+fn write_figures(
+    case: &Case,
+    sph: &RunResult,
+    fem: &RunResult,
+    cmp: &Comparison,
+    dir: &Path,
+) -> Result<(), CompareError> {
+    let die = &case.scene.die;
+    let w = die.width;
+    let name = &case.file.name;
+    let (ss, sf) = (final_sampler(sph), final_sampler(fem));
+    let bbox = match (&ss, &sf) {
+        (Some(a), Some(b)) => union_bbox(a.bbox(), b.bbox()),
+        (Some(a), None) => a.bbox(),
+        (None, Some(b)) => b.bbox(),
+        (None, None) => [[-w, -w], [w, 2.0 * w]],
+    };
+    let pad = 0.1 * w;
+    let extent =
+        [[bbox[0][0].min(-w) - pad, bbox[0][1].min(-w) - pad], [bbox[1][0].max(0.0) + pad, bbox[1][1] + pad]];
+    let spacing = (0.5 * resolution_mm(sph).min(resolution_mm(fem)))
+        .max((extent[1][0] - extent[0][0]) / FIGURE_CELLS_ACROSS);
+    let grid = Grid::covering(bbox, spacing, 200_000);
+    let ms: Option<FieldMap> = ss.as_ref().map(|s| sample_on_grid(s, &grid));
+    let mf: Option<FieldMap> = sf.as_ref().map(|s| sample_on_grid(s, &grid));
+    let vmax = ms
+        .iter()
+        .chain(mf.iter())
+        .flat_map(|m| m.values.iter().flatten())
+        .fold(0.0f64, |a, &b| a.max(b))
+        .max(1e-6);
+    let stroke =
+        |m: &MethodMetrics| m.final_stroke_mm.map_or("no frame".to_string(), |s| format!("{s:.1} mm"));
+    let empty =
+        |r: &RunResult| format!("no field: {} {}", r.method.name().to_uppercase(), status_word(r.status));
+    let fig = FieldFigure {
+        panels: vec![
+            Panel {
+                title: format!("SPH, stroke {} (dx {} mm)", stroke(&cmp.sph), resolution_mm(sph)),
+                map: ms.as_ref(),
+                outlines: vec![(&cmp.sph.boundary, RGBColor(60, 60, 60))],
+                empty_message: empty(sph),
+            },
+            Panel {
+                title: format!("FEM, stroke {} (element {} mm)", stroke(&cmp.fem), resolution_mm(fem)),
+                map: mf.as_ref(),
+                outlines: vec![(&cmp.fem.boundary, RGBColor(60, 60, 60))],
+                empty_message: empty(fem),
+            },
+        ],
+        scale: ColourScale { min: 0.0, max: vmax, map: viridis, label: "equivalent plastic strain PEEQ (-)" },
+        die,
+        extent,
+        title: format!("{name}: equivalent plastic strain, SPH and FEM (cf. Fagan et al. Fig. 2)"),
+    };
+    render(dir, FIGURES[0], &fig)?;
+
+    let diff: Option<FieldMap> =
+        ms.as_ref().zip(mf.as_ref()).filter(|_| cmp.field.is_some()).map(|(a, b)| FieldMap {
+            grid: grid.clone(),
+            values: a.values.iter().zip(&b.values).map(|(x, y)| x.zip(*y).map(|(x, y)| x - y)).collect(),
+        });
+    let dmax =
+        diff.iter().flat_map(|m| m.values.iter().flatten()).fold(0.0f64, |a, &b| a.max(b.abs())).max(1e-6);
+    let l2 = cmp
+        .field
+        .as_ref()
+        .map_or(String::new(), |f| format!(", rel. L2 {:.3}, max |Δ| {:.3}", f.l2_rel, f.max_abs));
+    let fig = FieldFigure {
+        panels: vec![Panel {
+            title: format!("PEEQ SPH − FEM inside both billets{l2}"),
+            map: diff.as_ref(),
+            outlines: vec![(&cmp.sph.boundary, SPH_COLOUR), (&cmp.fem.boundary, FEM_COLOUR)],
+            empty_message: "no difference: the runs did not end at the same stroke".to_string(),
+        }],
+        scale: ColourScale {
+            min: -dmax, max: dmax, map: diverging, label: "PEEQ difference SPH − FEM (-)"
+        },
+        die,
+        extent,
+        title: format!("{name}: strain difference (SPH outline blue, FEM red)"),
+    };
+    render(dir, FIGURES[1], &fig)?;
+
+    let fig = FrontEndFigure {
+        curves: vec![
+            FrontEndCurve {
+                name: "SPH",
+                colour: SPH_COLOUR,
+                boundary: &cmp.sph.boundary,
+                face: &cmp.sph.leading_face,
+                tip: cmp.sph.tip.as_ref(),
+            },
+            FrontEndCurve {
+                name: "FEM",
+                colour: FEM_COLOUR,
+                boundary: &cmp.fem.boundary,
+                face: &cmp.fem.leading_face,
+                tip: cmp.fem.tip.as_ref(),
+            },
+        ],
+        die,
+        tip_tolerance_mm: cmp.settings.tip_tolerance_mm,
+        title: format!(
+            "{name}: front end at the end of the stroke, tip = face within {:.3} mm of its foremost point (cf. Fig. 3)",
+            cmp.settings.tip_tolerance_mm
+        ),
+    };
+    render(dir, FIGURES[2], &fig)?;
+
+    let est = cmp.summary.metrics.get("mean_force_n_per_mm").and_then(|m| m.analytic);
+    let fig = ForceFigure {
+        curves: vec![
+            ForceCurve {
+                name: "SPH",
+                colour: SPH_COLOUR,
+                history: &sph.history,
+                mean: cmp.sph.mean_force_n_per_mm,
+            },
+            ForceCurve {
+                name: "FEM",
+                colour: FEM_COLOUR,
+                history: &fem.history,
+                mean: cmp.fem.mean_force_n_per_mm,
+            },
+        ],
+        stroke_mm: cmp.settings.stroke_mm,
+        estimate: est,
+        title: format!("{name}: piston force vs displacement (cf. Fig. 8); shaded: averaging window"),
+    };
+    render(dir, FIGURES[3], &fig)?;
+
+    let pts = |m: &MethodMetrics| -> Vec<(f64, f64)> {
+        m.tip_vs_stroke.iter().filter_map(|t| t.tip_height_mm.map(|h| (t.stroke_mm, h))).collect()
+    };
+    let paper = cmp
+        .summary
+        .metrics
+        .get("tip_height_mm")
+        .and_then(|m| m.paper)
+        .map(|p| {
+            let mut v = Vec::new();
+            if let Some(x) = p.sph {
+                v.push(("paper SPH".to_string(), x));
+            }
+            if let Some(x) = p.fem {
+                v.push(("paper FEM".to_string(), x));
+            }
+            v
+        })
+        .unwrap_or_default();
+    let fig = TipFigure {
+        curves: vec![("SPH", SPH_COLOUR, pts(&cmp.sph)), ("FEM", FEM_COLOUR, pts(&cmp.fem))],
+        stroke_mm: cmp.settings.stroke_mm,
+        paper,
+        title: format!("{name}: tip height against stroke (frames)"),
+    };
+    render(dir, FIGURES[4], &fig)
+}
+
+use plotters::style::RGBColor;
+
+fn num(v: Option<f64>, digits: usize) -> String {
+    match v {
+        Some(x) if x.is_finite() => {
+            if x != 0.0 && (x.abs() >= 1e5 || x.abs() < 1e-3) {
+                format!("{x:.*e}", digits.min(3))
+            } else {
+                format!("{x:.digits$}")
+            }
+        }
+        _ => "–".to_string(),
+    }
+}
+
+fn markdown(case: &Case, sph: &RunResult, fem: &RunResult, cmp: &Comparison) -> String {
+    let f = &case.file;
+    let s = &case.scene;
+    let mut md = String::new();
+    let _ = writeln!(md, "# ecap-bench comparison: `{}`\n", f.name);
+    let _ = writeln!(md, "{}  \nSource: {}  \nCase file: `{}`\n", f.description, f.source, case.origin);
+    let _ = writeln!(md, "**Gate:** {}\n", cmp.summary.gate.message);
+
+    md.push_str("## Case\n\n| quantity | value |\n|---|---|\n");
+    let mut row = |k: &str, v: String| {
+        let _ = writeln!(md, "| {k} | {v} |");
+    };
+    row("channel width W", format!("{} mm", f.die.channel_width_mm));
+    row(
+        "channel angle phi / outer angle psi",
+        format!("{}° / {}°", f.die.channel_angle_deg, f.die.outer_angle_deg),
+    );
+    row("inner fillet radius", format!("{} mm", f.die.inner_radius_mm));
+    let g = s.die.geometry();
+    row("Iwahashi arc radius R", format!("{:.3} mm", g.arc_radius_mm));
+    row(
+        "billet",
+        format!(
+            "{} × {} mm, lower face at y = {:.3} mm",
+            f.billet.width_mm, f.billet.length_mm, s.billet_origin[1]
+        ),
+    );
+    row(
+        "material",
+        format!(
+            "rho {} kg/m³, E {} MPa, nu {}, sigma_y0 {} MPa, H {} MPa",
+            f.material.density_kg_m3,
+            f.material.youngs_modulus_mpa,
+            f.material.poisson_ratio,
+            f.material.yield_stress_mpa,
+            f.material.hardening_modulus_mpa
+        ),
+    );
+    row(
+        "process",
+        format!(
+            "stroke {} mm from the resting start, piston {} mm/s, ramp {} mm",
+            f.process.stroke_mm, f.process.piston_speed_mm_s, f.process.ramp_mm
+        ),
+    );
+    let disc = |r: &RunResult| match &r.discretisation {
+        Discretisation::Particles { spacing_mm, smoothing_length_mm } => {
+            format!("particles, dx {spacing_mm} mm, h {smoothing_length_mm} mm, {} particles", r.cost.points)
+        }
+        Discretisation::Mesh { element_mm, cells } => {
+            format!("Q4 mesh, element {element_mm} mm, {} elements", cells.len())
+        }
+    };
+    row("SPH", disc(sph));
+    row("FEM", disc(fem));
+    row("tip tolerance", format!("{:.3} mm", cmp.settings.tip_tolerance_mm));
+    row(
+        "ABCD band (above the lower face)",
+        f.regions.abcd.map_or("not defined".to_string(), |b| format!("{} – {} mm", b.from_mm, b.to_mm)),
+    );
+    row(
+        "steady zone (shear angle, inhomogeneity)",
+        format!(
+            "{} – {} mm above the lower face, in the exit channel",
+            cmp.settings.steady.from_mm, cmp.settings.steady.to_mm
+        ),
+    );
+    row("gate tolerance |tip_SPH − tip_FEM|/tip_FEM", format!("{}", f.gate.tip_height_rel_tolerance));
+
+    md.push_str("\n## Metrics\n\n");
+    md.push_str("| metric | unit | SPH | FEM | (SPH−FEM)/FEM | paper SPH / FEM | analytic | tolerance | pass SPH / FEM |\n");
+    md.push_str("|---|---|---|---|---|---|---|---|---|\n");
+    for (name, unit, _) in METRICS {
+        let Some(e) = cmp.summary.metrics.get(*name) else { continue };
+        let pair = |p: Option<crate::summary::PerMethod<f64>>| {
+            p.map_or("–".to_string(), |p| format!("{} / {}", num(p.sph, 3), num(p.fem, 3)))
+        };
+        let pass = e.pass.map_or("–".to_string(), |p| {
+            let w = |b: Option<bool>| b.map_or("–", |b| if b { "pass" } else { "FAIL" });
+            format!("{} / {}", w(p.sph), w(p.fem))
+        });
+        let rd = if *name == "field_l2_rel" {
+            e.rel_diff.map_or("–".to_string(), |v| format!("{v:.3} (rel. L2)"))
+        } else {
+            e.rel_diff.map_or("–".to_string(), |v| format!("{:+.1} %", 100.0 * v))
+        };
+        let _ = writeln!(
+            md,
+            "| `{name}` | {unit} | {} | {} | {rd} | {} | {} | {} | {pass} |",
+            num(e.sph, 3),
+            num(e.fem, 3),
+            pair(e.paper),
+            num(e.analytic, 3),
+            pair(e.tolerance),
+        );
+    }
+    md.push_str("\nDefinitions (SPEC §5):\n\n");
+    for (name, _, what) in METRICS {
+        let _ = writeln!(md, "- `{name}`: {what}.");
+    }
+    md.push_str("\nExtras:\n\n");
+    for (name, ..) in METRICS {
+        if let Some(e) = cmp.summary.metrics.get(*name).filter(|e| !e.extra.is_empty()) {
+            let items: Vec<String> = e
+                .extra
+                .iter()
+                .map(|(k, v)| match v.as_f64() {
+                    Some(x) => format!("{k} = {}", num(Some(x), 3)),
+                    None => format!("{k} = {v}"),
+                })
+                .collect();
+            let _ = writeln!(md, "- `{name}`: {}", items.join(", "));
+        }
+    }
+    md.push_str(
+        "\n`rel_diff` is left empty unless both runs ended at the same stroke. The analytic force is the \
+         energy-balance estimate W (sigma_y0 eps + H eps²/2) with Iwahashi's eps (for psi = 0, H = 0 the \
+         slip-line 2k W); the analytic shear angle is atan(1/gamma) with gamma = sqrt3 eps_Iwahashi.\n",
+    );
+
+    md.push_str("\n## Runs\n");
+    for (r, m) in [(sph, &cmp.sph), (fem, &cmp.fem)] {
+        let _ = writeln!(md, "\n### {}\n", r.method.name().to_uppercase());
+        let _ = writeln!(md, "- status: **{}**", status_word(r.status));
+        if !r.reason.is_empty() {
+            let _ = writeln!(md, "- reason: {}", r.reason);
+        }
+        let _ = writeln!(md, "- stroke reached: {:.3} of {:.3} mm", r.stroke_reached_mm, r.stroke_mm);
+        let _ = writeln!(
+            md,
+            "- metrics from: {}",
+            m.final_stroke_mm.map_or("no frame (no metric computable)".to_string(), |s| format!(
+                "the frame at stroke {s:.3} mm"
+            ))
+        );
+        let c = &r.cost;
+        let _ = writeln!(
+            md,
+            "- cost: wall {:.2} s, {} steps, {} iterations, {} points, {} dofs, {} threads, peak memory {:.1} MB",
+            c.wall_s,
+            c.steps,
+            c.iterations,
+            c.points,
+            c.dofs,
+            c.threads,
+            c.peak_memory_bytes as f64 / 1048576.0
+        );
+        if !c.stages.seconds.is_empty() {
+            let st: Vec<String> = c.stages.seconds.iter().map(|(k, v)| format!("{k} {v:.2} s")).collect();
+            let _ = writeln!(md, "- stages: {}", st.join(", "));
+        }
+        if let Some(k) = r.summary().max_kinetic_over_plastic_work {
+            let _ = writeln!(md, "- max kinetic energy / plastic work: {k:.4}");
+        }
+        if r.status != Status::Completed {
+            let vals: Vec<String> = METRICS
+                .iter()
+                .filter_map(|(n, u, _)| {
+                    let e = cmp.summary.metrics.get(*n)?;
+                    let v = if r.method == ecap_scene::Method::Sph { e.sph } else { e.fem };
+                    Some(format!("{n} = {} {u}", num(v, 3)))
+                })
+                .collect();
+            let _ = writeln!(md, "- metrics at the stroke reached: {}", vals.join(", "));
+        }
+    }
+
+    md.push_str("\n## Figures\n\n");
+    let caps = [
+        "Equivalent plastic strain of both methods on one colour scale, die drawn (paper Fig. 2).",
+        "PEEQ difference SPH − FEM where both billets cover a grid cell.",
+        "Front end with both outlines, leading faces (dots) and tip heights (dimension lines; thin line: tip tolerance).",
+        "Piston force per unit thickness against piston displacement; dashed: means over the second half (paper Fig. 8).",
+        "Tip height in every saved frame; triangles: the paper's values.",
+    ];
+    for (fig, cap) in FIGURES.iter().zip(caps) {
+        let _ = writeln!(md, "![{fig}]({fig}.png)\n\n*{cap}* ([SVG]({fig}.svg))\n");
+    }
+    md.push_str("## Files\n\n");
+    md.push_str("- `summary.json`: every metric (`metrics.<name>`: sph, fem, rel_diff, paper, analytic, tolerance, pass, extras), `runs.sph`/`runs.fem`, `gate`\n");
+    md.push_str("- `metrics.csv`, `force_history.csv`, `leading_face.csv`, `tip_height_vs_stroke.csv`\n");
+    md.push_str("- `sph_final.vtu`, `fem_final.vtu`: final states for ParaView (when the run has a frame)\n");
+    md
+}

@@ -1,0 +1,90 @@
+//! Tip height of the leading face (SPEC §5.1).
+
+use crate::geometry::dot;
+use ecap_scene::{Die, RunResult, Vec2};
+use serde::{Deserialize, Serialize};
+
+/// The tip of a leading face.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Tip {
+    /// Tip height: cross-channel extent of the tip, mm.
+    pub height_mm: f64,
+    /// Exit-axis coordinate of the face's foremost point, mm from the inner corner.
+    pub foremost_mm: f64,
+    /// Cross-channel coordinates (from the inner wall) of the tip's two ends, mm.
+    pub cross_range_mm: [f64; 2],
+}
+
+/// Tip height of a leading-face polyline `face` (current positions, in order along the face).
+///
+/// With `s = p · e` the coordinate along the exit axis `e` and `c = p · n` across it (`n`
+/// from the inner towards the outer wall), the *foremost point* is the vertex of largest
+/// `s`. The *tip* is the connected part of the polyline containing it on which
+/// `s >= s_max - tolerance` (clipped by linear interpolation on the two segments that
+/// cross that level). **Tip height** = `max c - min c` over the tip. `None` when the face
+/// has fewer than two points or has not reached the exit channel (`s_max <= 0`).
+pub fn tip_height(face: &[Vec2], die: &Die, tolerance_mm: f64) -> Option<Tip> {
+    if face.len() < 2 {
+        return None;
+    }
+    let e = die.exit_axis();
+    let n = die.exit_cross();
+    let s: Vec<f64> = face.iter().map(|p| dot(*p, e)).collect();
+    let c: Vec<f64> = face.iter().map(|p| dot(*p, n)).collect();
+    let (k, s_max) = s.iter().copied().enumerate().max_by(|a, b| a.1.total_cmp(&b.1))?;
+    if s_max.is_nan() || s_max <= 0.0 {
+        return None;
+    }
+    let level = s_max - tolerance_mm.max(0.0);
+    let (mut lo, mut hi) = (c[k], c[k]);
+    let mut take = |v: f64| {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    };
+    for dir in [-1isize, 1] {
+        let mut i = k as isize;
+        loop {
+            let j = i + dir;
+            if j < 0 || j as usize >= face.len() {
+                break;
+            }
+            let (iu, ju) = (i as usize, j as usize);
+            if s[ju] >= level {
+                take(c[ju]);
+                i = j;
+            } else {
+                let t = (s[iu] - level) / (s[iu] - s[ju]);
+                take(c[iu] + t * (c[ju] - c[iu]));
+                break;
+            }
+        }
+    }
+    Some(Tip { height_mm: hi - lo, foremost_mm: s_max, cross_range_mm: [lo, hi] })
+}
+
+/// One point of the tip height against stroke.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TipSample {
+    /// Piston travel, mm.
+    pub stroke_mm: f64,
+    /// Tip height at that stroke (null before the face reaches the exit channel), mm.
+    pub tip_height_mm: Option<f64>,
+    /// Foremost point along the exit axis, mm.
+    pub foremost_mm: Option<f64>,
+}
+
+/// [`tip_height`] of every frame of a run, in frame order.
+pub fn tip_height_vs_stroke(result: &RunResult, die: &Die, tolerance_mm: f64) -> Vec<TipSample> {
+    result
+        .frames
+        .iter()
+        .map(|f| {
+            let tip = tip_height(&crate::outline::leading_face(f, &result.surfaces), die, tolerance_mm);
+            TipSample {
+                stroke_mm: f.stroke_mm,
+                tip_height_mm: tip.as_ref().map(|t| t.height_mm),
+                foremost_mm: tip.as_ref().map(|t| t.foremost_mm),
+            }
+        })
+        .collect()
+}
