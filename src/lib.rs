@@ -4,3 +4,4 @@
 pub mod convergence;
 pub mod runner;
 pub mod studies;
+pub mod study_figures;

@@ -1,0 +1,243 @@
+//! Figures of the studies: error against wall time on log–log axes (one chart per metric,
+//! both methods), and the stroke each stability variant reached, coloured by outcome.
+
+use ecap_compare::figures::{FEM_COLOUR, Figure, SPH_COLOUR};
+use ecap_scene::Method;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+const FONT: &str = "sans-serif";
+
+fn e2s<E: std::fmt::Display>(e: E) -> String {
+    e.to_string()
+}
+
+/// One run on the speed–accuracy chart.
+#[derive(Clone, Debug)]
+pub struct CostPoint {
+    /// The method.
+    pub method: Method,
+    /// Spacing or element size, mm (the point's label).
+    pub resolution_mm: f64,
+    /// Wall time, s.
+    pub wall_s: f64,
+    /// Relative error against the method's finest run (the finest itself is left out: 0).
+    pub vs_finest: Option<f64>,
+    /// Relative error against the analytical or paper value.
+    pub vs_reference: Option<f64>,
+}
+
+/// Error against wall time, log–log: left panel against each method's finest run, right
+/// panel against the analytical or paper value (when the metric has one).
+pub struct ErrorCostFigure {
+    /// Metric label for the title.
+    pub metric: String,
+    /// Name of the reference value (right panel), if any.
+    pub reference: Option<String>,
+    /// The runs.
+    pub points: Vec<CostPoint>,
+}
+
+fn colour(m: Method) -> RGBColor {
+    match m {
+        Method::Sph => SPH_COLOUR,
+        Method::Fem => FEM_COLOUR,
+    }
+}
+
+fn log_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = values
+        .filter(|v| *v > 0.0 && v.is_finite())
+        .fold((f64::INFINITY, 0.0f64), |(lo, hi), v| (lo.min(v), hi.max(v)));
+    if !lo.is_finite() { (1e-3, 1.0) } else { (lo / 2.0, hi * 2.0) }
+}
+
+impl ErrorCostFigure {
+    fn panel<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+        title: &str,
+        pick: impl Fn(&CostPoint) -> Option<f64>,
+    ) -> Result<(), String> {
+        let (tx0, tx1) = log_range(self.points.iter().map(|p| p.wall_s));
+        let (ey0, ey1) = log_range(self.points.iter().filter_map(&pick));
+        let mut chart = ChartBuilder::on(area)
+            .caption(title, (FONT, 17))
+            .margin(12)
+            .x_label_area_size(45)
+            .y_label_area_size(70)
+            .build_cartesian_2d((tx0..tx1).log_scale(), (ey0..ey1).log_scale())
+            .map_err(e2s)?;
+        chart
+            .configure_mesh()
+            .x_desc("wall time (s)")
+            .y_desc("relative error")
+            .label_style((FONT, 13))
+            .axis_desc_style((FONT, 15))
+            .draw()
+            .map_err(e2s)?;
+        for m in [Method::Sph, Method::Fem] {
+            let mut pts: Vec<(f64, f64, f64)> = self
+                .points
+                .iter()
+                .filter(|p| p.method == m)
+                .filter_map(|p| Some((p.wall_s, pick(p)?, p.resolution_mm)))
+                .filter(|(t, e, _)| *t > 0.0 && *e > 0.0)
+                .collect();
+            if pts.is_empty() {
+                continue;
+            }
+            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let c = colour(m);
+            chart
+                .draw_series(LineSeries::new(pts.iter().map(|p| (p.0, p.1)), c.stroke_width(2)))
+                .map_err(e2s)?
+                .label(m.name().to_uppercase())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+            let marker = |x: f64, y: f64| -> DynElement<'static, DB, (f64, f64)> {
+                match m {
+                    Method::Sph => Circle::new((x, y), 5, c.filled()).into_dyn(),
+                    Method::Fem => TriangleMarker::new((x, y), 6, c.filled()).into_dyn(),
+                }
+            };
+            chart.draw_series(pts.iter().map(|p| marker(p.0, p.1))).map_err(e2s)?;
+            chart
+                .draw_series(
+                    pts.iter().map(|p| {
+                        Text::new(format!("{} mm", p.2), (p.0, p.1), (FONT, 12).into_font().color(&c))
+                    }),
+                )
+                .map_err(e2s)?;
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.9))
+            .border_style(BLACK)
+            .label_font((FONT, 13))
+            .draw()
+            .map_err(e2s)?;
+        Ok(())
+    }
+}
+
+impl Figure for ErrorCostFigure {
+    fn size(&self) -> (u32, u32) {
+        (1300, 560)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        root.fill(&WHITE).map_err(e2s)?;
+        let root = root.titled(&format!("{}: error against cost", self.metric), (FONT, 22)).map_err(e2s)?;
+        let (l, r) = root.split_horizontally(650);
+        self.panel(&l, "against the method's finest run", |p| p.vs_finest)?;
+        match &self.reference {
+            Some(name) => self.panel(&r, &format!("against {name}"), |p| p.vs_reference)?,
+            None => {
+                r.draw(&Text::new("no analytical or paper value", (150, 250), (FONT, 16))).map_err(e2s)?;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// One stability variant's bar.
+#[derive(Clone, Debug)]
+pub struct StabilityBar {
+    /// Variant name.
+    pub name: String,
+    /// Stroke reached / stroke.
+    pub fraction: f64,
+    /// Outcome label: `completed` or the failure reason's first words.
+    pub outcome: String,
+    /// Whether it completed.
+    pub completed: bool,
+    /// Tip-height error against the baseline (completed runs).
+    pub tip_error: Option<f64>,
+}
+
+/// Stroke reached per variant, horizontal bars coloured by outcome.
+pub struct StabilityFigure {
+    /// Case name for the title.
+    pub case: String,
+    /// The variants, top to bottom.
+    pub bars: Vec<StabilityBar>,
+}
+
+const OUTCOME_COLOURS: [RGBColor; 6] = [
+    RGBColor(214, 39, 40),
+    RGBColor(255, 127, 14),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+];
+
+impl Figure for StabilityFigure {
+    fn size(&self) -> (u32, u32) {
+        (1200, 120 + 42 * self.bars.len() as u32)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        root.fill(&WHITE).map_err(e2s)?;
+        let n = self.bars.len().max(1);
+        let mut outcomes: Vec<String> = Vec::new();
+        for b in &self.bars {
+            if !b.completed && !outcomes.contains(&b.outcome) {
+                outcomes.push(b.outcome.clone());
+            }
+        }
+        let mut chart = ChartBuilder::on(root)
+            .caption(format!("{}: stroke reached by each stability variant", self.case), (FONT, 20))
+            .margin(14)
+            .x_label_area_size(45)
+            .y_label_area_size(230)
+            .build_cartesian_2d(0.0..1.25f64, (0..n).into_segmented())
+            .map_err(e2s)?;
+        let names: Vec<String> = self.bars.iter().map(|b| b.name.clone()).collect();
+        chart
+            .configure_mesh()
+            .disable_y_mesh()
+            .x_desc("stroke reached / stroke")
+            .y_labels(n)
+            .y_label_formatter(&|v| match v {
+                SegmentValue::CenterOf(i) => names.get(*i).cloned().unwrap_or_default(),
+                _ => String::new(),
+            })
+            .label_style((FONT, 13))
+            .axis_desc_style((FONT, 15))
+            .draw()
+            .map_err(e2s)?;
+        let green = RGBColor(44, 160, 44);
+        let bar_colour = |b: &StabilityBar| {
+            if b.completed {
+                green
+            } else {
+                let k = outcomes.iter().position(|o| *o == b.outcome).unwrap_or(0);
+                OUTCOME_COLOURS[k % OUTCOME_COLOURS.len()]
+            }
+        };
+        for (i, b) in self.bars.iter().enumerate() {
+            let c = bar_colour(b);
+            chart
+                .draw_series(std::iter::once(Rectangle::new(
+                    [(0.0, SegmentValue::Exact(i)), (b.fraction.clamp(0.0, 1.0), SegmentValue::Exact(i + 1))],
+                    c.mix(0.85).filled(),
+                )))
+                .map_err(e2s)?;
+            let text = match (b.completed, b.tip_error) {
+                (true, Some(e)) => format!("completed, tip error {:.1} %", 100.0 * e),
+                (true, None) => "completed".to_string(),
+                (false, _) => format!("{:.0} %: {}", 100.0 * b.fraction, b.outcome),
+            };
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    text,
+                    (b.fraction.clamp(0.0, 1.0) + 0.01, SegmentValue::CenterOf(i)),
+                    (FONT, 12),
+                )))
+                .map_err(e2s)?;
+        }
+        Ok(())
+    }
+}
