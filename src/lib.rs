@@ -5,3 +5,4 @@ pub mod convergence;
 pub mod runner;
 pub mod studies;
 pub mod study_figures;
+pub mod study_report;

@@ -95,6 +95,80 @@ enum Command {
         #[command(flatten)]
         run: RunArgs,
     },
+    /// Run both methods (reusing cached runs), compute every metric and write the report
+    /// (report.md, figures, summary.json, CSV, VTU) to reports/<case>/.
+    Compare {
+        /// Case file or bundled case name.
+        case: String,
+        /// Report folder (default: reports/<case>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Rerun both methods even if a cached result matches.
+        #[arg(long)]
+        fresh: bool,
+        #[command(flatten)]
+        run: RunArgs,
+    },
+    /// The CI gate: compare (cached), then exit 0 when |tip_SPH - tip_FEM| / tip_FEM is
+    /// within the tolerance, 1 with a one-line reason when not or when a method failed.
+    Gate {
+        /// Case file or bundled case name.
+        case: String,
+        /// Largest allowed relative difference (default: the case's `gate.tip_height_rel_tolerance`).
+        #[arg(long)]
+        tolerance: Option<f64>,
+        /// Report folder (default: reports/<case>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        #[command(flatten)]
+        run: RunArgs,
+    },
+    /// Speed against accuracy: each method at each rung of the case's resolution ladders;
+    /// charts of error against wall time, observed orders, a table (reports/<case>/sweep/).
+    Sweep {
+        /// Case file or bundled case name.
+        case: String,
+        /// Methods to sweep.
+        #[arg(long, value_enum, value_delimiter = ',', default_value = "sph,fem")]
+        methods: Vec<MethodArg>,
+        /// SPH ladder in mm, comma separated (default: the case's `resolution.sph_ladder_mm`).
+        #[arg(long, value_delimiter = ',')]
+        sph_ladder: Option<Vec<f64>>,
+        /// FEM ladder in mm, comma separated (default: the case's `resolution.fem_ladder_mm`).
+        #[arg(long, value_delimiter = ',')]
+        fem_ladder: Option<Vec<f64>>,
+        /// Independent runs at once (threads are shared among them).
+        #[arg(long, default_value_t = 1)]
+        jobs: usize,
+        /// Output folder (default: reports/<case>/sweep).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Worker threads in all (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// No progress bars.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Where each method fails: a declared matrix of variants (SPH without artificial
+    /// stress or viscosity, CFL x2 and x4, W/6 spacing; FEM plain Q4, sharp corner,
+    /// increments x10, penalty x0.01), each run to completion or failure.
+    Stability {
+        /// Case file or bundled case name.
+        case: String,
+        /// Independent runs at once.
+        #[arg(long, default_value_t = 1)]
+        jobs: usize,
+        /// Output folder (default: reports/<case>/stability).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Worker threads in all (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// No progress bars.
+        #[arg(long)]
+        quiet: bool,
+    },
 }
 
 fn main() -> ExitCode {
@@ -124,6 +198,94 @@ fn set_threads(n: Option<usize>) -> Result<()> {
 
 fn dispatch(cli: Cli) -> Result<ExitCode> {
     match cli.command {
+        Command::Compare { case, out, fresh, run } => {
+            let case = ecap_scene::resolve_case(&case)?;
+            set_threads(run.threads)?;
+            let dir = report_dir(&case, out);
+            let summary = compare(&case, &run, &dir, fresh)?;
+            println!("report: {}", dir.join("report.md").display());
+            println!("gate: {}", summary.gate.message);
+            let completed =
+                [&summary.runs.sph, &summary.runs.fem].iter().all(|r| r.status == Status::Completed);
+            Ok(if completed { ExitCode::SUCCESS } else { ExitCode::from(1) })
+        }
+        Command::Gate { case, tolerance, out, run } => {
+            let case = ecap_scene::resolve_case(&case)?;
+            if let Some(t) = tolerance
+                && !(t.is_finite() && t >= 0.0)
+            {
+                return Err(anyhow::Error::new(CaseError::Invalid {
+                    path: "--tolerance".into(),
+                    field: "tolerance".into(),
+                    reason: format!("must be a finite fraction >= 0, got {t}"),
+                }));
+            }
+            set_threads(run.threads)?;
+            let dir = report_dir(&case, out);
+            let summary = compare(&case, &run, &dir, false)?;
+            let tol = tolerance.unwrap_or(case.file.gate.tip_height_rel_tolerance);
+            match ecap_compare::gate::gate(&summary, tol) {
+                Ok(msg) => {
+                    println!("{msg}");
+                    Ok(ExitCode::SUCCESS)
+                }
+                Err(msg) => {
+                    println!("{msg}");
+                    Ok(ExitCode::from(1))
+                }
+            }
+        }
+        Command::Sweep { case, methods, sph_ladder, fem_ladder, jobs, out, threads, quiet } => {
+            let case = ecap_scene::resolve_case(&case)?;
+            let threads =
+                threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+            let mut ladders = Vec::new();
+            for m in methods {
+                let m = Method::from(m);
+                let ladder = match m {
+                    Method::Sph => {
+                        sph_ladder.clone().unwrap_or_else(|| case.file.resolution.sph_ladder_mm.clone())
+                    }
+                    Method::Fem => {
+                        fem_ladder.clone().unwrap_or_else(|| case.file.resolution.fem_ladder_mm.clone())
+                    }
+                };
+                if ladder.is_empty() {
+                    return Err(anyhow::Error::new(CaseError::Invalid {
+                        path: case.origin.clone(),
+                        field: format!("resolution.{}_ladder_mm", if m == Method::Sph { "sph" } else { "fem" }),
+                        reason: "the case has no ladder for this method (give one with --sph-ladder / --fem-ladder)".into(),
+                    }));
+                }
+                if let Some(bad) = ladder.iter().find(|&&h| !(h > 0.0 && h <= case.scene.billet_width / 4.0))
+                {
+                    return Err(anyhow::Error::new(CaseError::Invalid {
+                        path: "--ladder".into(),
+                        field: m.name().into(),
+                        reason: format!("{bad} mm is not in (0, W/4]"),
+                    }));
+                }
+                ladders.push((m, ladder));
+            }
+            let base = report_dir(&case, None);
+            let dir = out.unwrap_or_else(|| base.join("sweep"));
+            let (sweep, _) =
+                ecap_bench::studies::sweep(&case, &ladders, &base.join("cache"), jobs, threads, quiet)?;
+            ecap_bench::study_report::write_sweep(&sweep, &dir)?;
+            println!("sweep: {}", dir.join("table.md").display());
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Stability { case, jobs, out, threads, quiet } => {
+            let case = ecap_scene::resolve_case(&case)?;
+            let threads =
+                threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+            let base = report_dir(&case, None);
+            let dir = out.unwrap_or_else(|| base.join("stability"));
+            let rows = ecap_bench::studies::stability(&case, &base.join("cache"), jobs, threads, quiet)?;
+            ecap_bench::study_report::write_stability(&case.file.name, &rows, &dir)?;
+            println!("stability: {}", dir.join("table.md").display());
+            Ok(ExitCode::SUCCESS)
+        }
         Command::Cases => {
             list_cases();
             Ok(ExitCode::SUCCESS)
@@ -175,6 +337,41 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             }
         }
     }
+}
+
+fn report_dir(case: &Case, out: Option<PathBuf>) -> PathBuf {
+    out.unwrap_or_else(|| PathBuf::from("reports").join(&case.file.name))
+}
+
+/// Runs (or loads) both methods at the named resolution and writes the report.
+fn compare(
+    case: &Case,
+    run: &RunArgs,
+    dir: &std::path::Path,
+    fresh: bool,
+) -> Result<ecap_compare::summary::ComparisonSummary> {
+    let res = case.resolution(run.resolution.into());
+    let cache_dir = Some(dir.join("cache"));
+    let mut results = Vec::new();
+    for (method, h) in [(Method::Sph, res.sph_spacing_mm), (Method::Fem, res.fem_element_mm)] {
+        let opts =
+            runner::RunOptions { resolution_mm: h, quiet: run.quiet, fresh, cache_dir: cache_dir.clone() };
+        let r = runner::run_method(case, method, &opts)?;
+        if !run.quiet || r.status != Status::Completed {
+            eprintln!(
+                "{method}: {} at {:.2}/{:.1} mm in {:.1} s{}",
+                status_name(r.status),
+                r.stroke_reached_mm,
+                r.stroke_mm,
+                r.cost.wall_s,
+                if r.reason.is_empty() { String::new() } else { format!(" ({})", r.reason) }
+            );
+        }
+        results.push(r);
+    }
+    let summary = ecap_compare::report::write_report(case, &results[0], &results[1], dir)
+        .with_context(|| format!("writing the report in {}", dir.display()))?;
+    Ok(summary)
 }
 
 fn status_name(s: Status) -> &'static str {

@@ -1,0 +1,242 @@
+//! Writing the studies' tables, JSON and charts (`reports/<case>/sweep/`, `.../stability/`).
+
+use crate::studies::{HEADLINE_METRICS, StabilityRow, Sweep};
+use crate::study_figures::{CostPoint, ErrorCostFigure, StabilityBar, StabilityFigure};
+use anyhow::Result;
+use ecap_compare::figures::render;
+use ecap_scene::Status;
+use ecap_scene::io::write_atomic;
+use std::fmt::Write as _;
+use std::path::Path;
+
+fn opt(v: Option<f64>, digits: usize) -> String {
+    v.map_or("–".to_string(), |v| format!("{v:.digits$}"))
+}
+
+fn status_word(s: Status) -> &'static str {
+    match s {
+        Status::Completed => "completed",
+        Status::Failed => "failed",
+        Status::NotImplemented => "not_implemented",
+    }
+}
+
+/// Writes the sweep's table (markdown and CSV), JSON and one chart per headline metric.
+pub fn write_sweep(sweep: &Sweep, dir: &Path) -> Result<()> {
+    std::fs::create_dir_all(dir)?;
+    write_atomic(&dir.join("sweep.json"), &serde_json::to_vec_pretty(sweep)?)?;
+
+    let mut csv = csv::Writer::from_writer(Vec::new());
+    csv.write_record([
+        "method",
+        "resolution_mm",
+        "points",
+        "steps",
+        "iterations",
+        "wall_s",
+        "peak_memory_bytes",
+        "status",
+        "reason",
+        "stroke_reached_mm",
+        "tip_height_mm",
+        "abcd_strain",
+        "mean_force_n_per_mm",
+        "field_l2_vs_finest",
+    ])?;
+    for r in &sweep.rungs {
+        let m = &r.metrics;
+        let f = |v: Option<f64>| v.map_or(String::new(), |v| v.to_string());
+        csv.write_record([
+            r.method.name().to_string(),
+            r.resolution_mm.to_string(),
+            r.run.points.to_string(),
+            r.run.steps.to_string(),
+            r.run.iterations.to_string(),
+            r.run.wall_s.to_string(),
+            r.run.peak_memory_bytes.to_string(),
+            status_word(r.run.status).to_string(),
+            r.run.reason.clone(),
+            r.run.stroke_reached_mm.to_string(),
+            f(m.tip_height_mm),
+            f(m.abcd_strain),
+            f(m.mean_force_n_per_mm),
+            f(m.field_l2_vs_finest),
+        ])?;
+    }
+    write_atomic(&dir.join("table.csv"), &csv.into_inner()?)?;
+
+    let mut md = String::new();
+    writeln!(md, "# Speed against accuracy: {}\n", sweep.case)?;
+    writeln!(
+        md,
+        "Each method at each rung of its ladder. Errors are relative, against the method's own finest \
+         completed run (left panels, circles SPH, triangles FEM) and against the analytical or paper value \
+         (right panels) where one exists.\n"
+    )?;
+    writeln!(
+        md,
+        "| method | resolution (mm) | points | steps | Newton it. | wall (s) | memory (MB) | status | tip (mm) | ABCD PEEQ | mean force (N/mm) | field L2 vs finest |"
+    )?;
+    writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|")?;
+    for r in &sweep.rungs {
+        let m = &r.metrics;
+        let status = if r.run.status == Status::Completed {
+            "completed".to_string()
+        } else {
+            format!("{} at {:.1} mm: {}", status_word(r.run.status), r.run.stroke_reached_mm, r.run.reason)
+        };
+        writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {:.1} | {:.0} | {} | {} | {} | {} | {} |",
+            r.method,
+            r.resolution_mm,
+            r.run.points,
+            r.run.steps,
+            r.run.iterations,
+            r.run.wall_s,
+            r.run.peak_memory_bytes as f64 / 1e6,
+            status,
+            opt(m.tip_height_mm, 3),
+            opt(m.abcd_strain, 3),
+            opt(m.mean_force_n_per_mm, 0),
+            opt(m.field_l2_vs_finest, 3)
+        )?;
+    }
+    writeln!(md, "\n## Observed order of convergence (three finest completed rungs)\n")?;
+    writeln!(md, "| method | metric | order p | Richardson value |")?;
+    writeln!(md, "|---|---|---|---|")?;
+    for o in &sweep.orders {
+        match o.fit {
+            Some(f) => {
+                writeln!(md, "| {} | {} | {:.2} | {:.4} |", o.method, o.metric, f.order, f.extrapolated)?
+            }
+            None => {
+                writeln!(md, "| {} | {} | – (not monotone or fewer than 3 rungs) | – |", o.method, o.metric)?
+            }
+        }
+    }
+    if !sweep.references.is_empty() {
+        writeln!(md, "\n## Reference values\n")?;
+        for (k, (v, src)) in &sweep.references {
+            writeln!(md, "- `{k}` = {v:.4} ({src})")?;
+        }
+    }
+    writeln!(md, "\n## Charts\n")?;
+    for (key, label) in HEADLINE_METRICS {
+        let reference = if *key == "field_l2_vs_finest" {
+            None
+        } else {
+            ["sph", "fem"]
+                .iter()
+                .find_map(|m| sweep.references.get(&format!("{m}:{key}")))
+                .map(|(_, src)| src.clone())
+        };
+        let fig = ErrorCostFigure {
+            metric: label.to_string(),
+            reference,
+            points: sweep
+                .rungs
+                .iter()
+                .filter(|r| r.run.status == Status::Completed)
+                .map(|r| CostPoint {
+                    method: r.method,
+                    resolution_mm: r.resolution_mm,
+                    wall_s: r.run.wall_s,
+                    vs_finest: r.error_vs_finest.get(*key).copied().filter(|e| *e > 0.0),
+                    vs_reference: r.error_vs_reference.get(*key).copied(),
+                })
+                .collect(),
+        };
+        let name = format!("error_vs_cost_{key}");
+        render(dir, &name, &fig)?;
+        writeln!(md, "![{label}]({name}.png)\n")?;
+    }
+    write_atomic(&dir.join("table.md"), md.as_bytes())?;
+    Ok(())
+}
+
+/// Writes the stability table (markdown and CSV), JSON and chart.
+pub fn write_stability(case: &str, rows: &[StabilityRow], dir: &Path) -> Result<()> {
+    std::fs::create_dir_all(dir)?;
+    write_atomic(&dir.join("stability.json"), &serde_json::to_vec_pretty(rows)?)?;
+    let mut csv = csv::Writer::from_writer(Vec::new());
+    csv.write_record([
+        "variant",
+        "method",
+        "resolution_mm",
+        "status",
+        "reason",
+        "stroke_fraction",
+        "steps",
+        "wall_s",
+        "tip_height_mm",
+        "tip_error_vs_baseline",
+    ])?;
+    let f = |v: Option<f64>| v.map_or(String::new(), |v| v.to_string());
+    for r in rows {
+        csv.write_record([
+            r.variant.name.clone(),
+            r.variant.method.name().to_string(),
+            r.variant.resolution_mm.to_string(),
+            status_word(r.run.status).to_string(),
+            r.run.reason.clone(),
+            r.stroke_fraction.to_string(),
+            r.run.steps.to_string(),
+            r.run.wall_s.to_string(),
+            f(r.tip_height_mm),
+            f(r.tip_error_vs_baseline),
+        ])?;
+    }
+    write_atomic(&dir.join("stability.csv"), &csv.into_inner()?)?;
+    let bars: Vec<StabilityBar> = rows
+        .iter()
+        .map(|r| StabilityBar {
+            name: r.variant.name.clone(),
+            fraction: r.stroke_fraction,
+            outcome: if r.run.status == Status::Completed {
+                "completed".into()
+            } else {
+                outcome_label(&r.run.reason)
+            },
+            completed: r.run.status == Status::Completed,
+            tip_error: r.tip_error_vs_baseline,
+        })
+        .collect();
+    render(dir, "stability", &StabilityFigure { case: case.to_string(), bars })?;
+    let mut md = String::new();
+    writeln!(md, "# Where each method fails: {case}\n")?;
+    writeln!(md, "![stroke reached per variant](stability.png)\n")?;
+    writeln!(
+        md,
+        "| variant | method | what it changes | resolution (mm) | outcome | stroke reached | tip (mm) | tip error vs baseline | wall (s) |"
+    )?;
+    writeln!(md, "|---|---|---|---|---|---|---|---|---|")?;
+    for r in rows {
+        let outcome = if r.run.status == Status::Completed {
+            "completed".to_string()
+        } else {
+            format!("{}: {}", status_word(r.run.status), r.run.reason)
+        };
+        writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {:.0} % | {} | {} | {:.1} |",
+            r.variant.name,
+            r.variant.method,
+            r.variant.description,
+            r.variant.resolution_mm,
+            outcome,
+            100.0 * r.stroke_fraction,
+            opt(r.tip_height_mm, 3),
+            r.tip_error_vs_baseline.map_or("–".into(), |e| format!("{:.1} %", 100.0 * e)),
+            r.run.wall_s
+        )?;
+    }
+    write_atomic(&dir.join("table.md"), md.as_bytes())?;
+    Ok(())
+}
+
+/// The first clause of a failure reason (up to a colon or 40 characters), for the legend.
+pub fn outcome_label(reason: &str) -> String {
+    let head = reason.split([':', '(']).next().unwrap_or(reason).trim();
+    head.chars().take(40).collect()
+}
