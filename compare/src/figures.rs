@@ -146,7 +146,7 @@ pub struct FieldFigure<'a> {
 }
 
 const PANEL_W: u32 = 620;
-const BAR_W: u32 = 120;
+const BAR_W: u32 = 170;
 const Y_LABEL: u32 = 60;
 const X_LABEL: u32 = 50;
 const CAPTION: u32 = 36;
@@ -268,9 +268,9 @@ fn draw_colour_bar<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, s: &Colour
     let mut chart = ChartBuilder::on(area)
         .margin_top(CAPTION + MARGIN)
         .margin_bottom(X_LABEL + MARGIN)
-        .margin_left(8)
-        .margin_right(8)
-        .y_label_area_size(70)
+        .margin_left(4)
+        .margin_right(56)
+        .y_label_area_size(72)
         .build_cartesian_2d(0.0..1.0, lo..hi)
         .map_err(e2s)?;
     let n = 128;
@@ -320,7 +320,7 @@ pub struct FrontEndFigure<'a> {
 }
 
 impl FrontEndFigure<'_> {
-    /// Plotted region: the last two widths of the longest face's advance, padded.
+    /// Plotted region: the last 1.2 widths behind the foremost point, padded.
     fn extent(&self) -> [Vec2; 2] {
         let e = self.die.exit_axis();
         let w = self.die.width;
@@ -333,7 +333,7 @@ impl FrontEndFigure<'_> {
         let mut lo = [f64::INFINITY; 2];
         let mut hi = [f64::NEG_INFINITY; 2];
         for p in self.curves.iter().flat_map(|c| c.boundary.iter().chain(c.face.iter())) {
-            if dot(*p, e) >= s_max - 1.6 * w {
+            if dot(*p, e) >= s_max - 1.2 * w {
                 for k in 0..2 {
                     lo[k] = lo[k].min(p[k]);
                     hi[k] = hi[k].max(p[k]);
@@ -342,6 +342,15 @@ impl FrontEndFigure<'_> {
         }
         if lo[0].is_nan() || lo[0] >= hi[0] {
             return [[-w, -w], [w, w]];
+        }
+        // The whole channel width over that stretch.
+        let n = self.die.exit_cross();
+        for (s, c) in [(s_max - 1.2 * w, 0.0), (s_max - 1.2 * w, w), (s_max, 0.0), (s_max, w)] {
+            let p = [s * e[0] + c * n[0], s * e[1] + c * n[1]];
+            for k in 0..2 {
+                lo[k] = lo[k].min(p[k]);
+                hi[k] = hi[k].max(p[k]);
+            }
         }
         let pad = 0.12 * w;
         // Keep mm square: widen the shorter side to the figure's aspect (3:2 plot area).
@@ -400,7 +409,10 @@ impl Figure for FrontEndFigure<'_> {
             chart
                 .draw_series(c.face.iter().map(|p| Circle::new((p[0], p[1]), 3, col.filled())))
                 .map_err(e2s)?
-                .label(format!("{} leading face", c.name))
+                .label(match c.tip {
+                    Some(t) => format!("{} leading face, tip height {:.2} mm (bar)", c.name, t.height_mm),
+                    None => format!("{} leading face, no tip (not in the exit channel)", c.name),
+                })
                 .legend(move |(x, y)| Circle::new((x + 10, y), 3, col.filled()));
             if let Some(t) = c.tip {
                 // The tip height as a dimension line just ahead of the foremost point.
@@ -420,20 +432,11 @@ impl Figure for FrontEndFigure<'_> {
                     let style = if i == 3 { col.mix(0.6).stroke_width(1) } else { col.stroke_width(3) };
                     chart.draw_series(LineSeries::new(l, style)).map_err(e2s)?;
                 }
-                let label_at =
-                    at(s + 2.0 * tick, 0.5 * (c0 + c1) + (k as f64 - 0.5) * 0.8 * (c1 - c0).max(0.5));
-                chart
-                    .draw_series(std::iter::once(Text::new(
-                        format!("{} tip {:.2} mm", c.name, t.height_mm),
-                        label_at,
-                        (FONT, 16).into_font().color(&col),
-                    )))
-                    .map_err(e2s)?;
             }
         }
         chart
             .configure_series_labels()
-            .position(SeriesLabelPosition::LowerLeft)
+            .position(SeriesLabelPosition::LowerRight)
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
             .label_font((FONT, 14))
@@ -511,7 +514,7 @@ impl Figure for ForceFigure<'_> {
         chart
             .draw_series(std::iter::once(Rectangle::new(
                 [(0.5 * self.stroke_mm, fmin * 1.1), (self.stroke_mm, top)],
-                RGBColor(245, 245, 235).filled(),
+                RGBColor(230, 220, 150).mix(0.25).filled(),
             )))
             .map_err(e2s)?;
         for c in &self.curves {

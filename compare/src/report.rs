@@ -298,11 +298,14 @@ fn markdown(case: &Case, sph: &RunResult, fem: &RunResult, cmp: &Comparison) -> 
     row(
         "steady zone (shear angle, inhomogeneity)",
         format!(
-            "{} – {} mm above the lower face, in the exit channel",
+            "{} – {} mm above the lower face, past the corner",
             cmp.settings.steady.from_mm, cmp.settings.steady.to_mm
         ),
     );
-    row("gate tolerance |tip_SPH − tip_FEM|/tip_FEM", format!("{}", f.gate.tip_height_rel_tolerance));
+    row(
+        "gate tolerance on \\|tip_SPH − tip_FEM\\| / tip_FEM",
+        format!("{}", f.gate.tip_height_rel_tolerance),
+    );
 
     md.push_str("\n## Metrics\n\n");
     md.push_str("| metric | unit | SPH | FEM | (SPH−FEM)/FEM | paper SPH / FEM | analytic | tolerance | pass SPH / FEM |\n");
@@ -341,9 +344,10 @@ fn markdown(case: &Case, sph: &RunResult, fem: &RunResult, cmp: &Comparison) -> 
             let items: Vec<String> = e
                 .extra
                 .iter()
-                .map(|(k, v)| match v.as_f64() {
-                    Some(x) => format!("{k} = {}", num(Some(x), 3)),
-                    None => format!("{k} = {v}"),
+                .map(|(k, v)| match (v.as_u64(), v.as_f64()) {
+                    (Some(i), _) => format!("{k} = {i}"),
+                    (None, Some(x)) => format!("{k} = {}", num(Some(x), 3)),
+                    _ => format!("{k} = {v}"),
                 })
                 .collect();
             let _ = writeln!(md, "- `{name}`: {}", items.join(", "));

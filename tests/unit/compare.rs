@@ -542,7 +542,12 @@ fn report_writes_every_file_with_real_content() {
     assert!(vtu.contains(&format!("NumberOfPoints=\"{n}\" NumberOfCells=\"{n}\"")));
     let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
     assert!(md.contains("## Metrics") && md.contains("![fig3_front_end](fig3_front_end.png)"));
-    let _ = std::fs::remove_dir_all(&dir);
+    // ECAP_KEEP_REPORT=1 keeps the folder for looking at the figures.
+    if std::env::var_os("ECAP_KEEP_REPORT").is_none() {
+        let _ = std::fs::remove_dir_all(&dir);
+    } else {
+        eprintln!("report kept in {}", dir.display());
+    }
 }
 
 #[test]
