@@ -27,7 +27,8 @@ pub fn richardson(points: &[(f64, f64)]) -> Option<Richardson> {
     let target = d32 / d21;
     // g(p) = (h3^p - h2^p)/(h2^p - h1^p) increases monotonically in p; solve g(p) = target.
     let g = |p: f64| (h3.powf(p) - h2.powf(p)) / (h2.powf(p) - h1.powf(p));
-    let (mut lo, mut hi) = (0.05, 12.0);
+    // Orders outside (0.05, 8) mean the rungs are not in the asymptotic range.
+    let (mut lo, mut hi) = (0.05, 8.0);
     if !(g(lo) <= target && target <= g(hi)) {
         return None;
     }

@@ -2,6 +2,8 @@
 //! comparison command, and the resolution and stability studies.
 
 pub mod convergence;
+pub mod reproduce;
+pub mod reproduce_figures;
 pub mod runner;
 pub mod studies;
 pub mod study_figures;

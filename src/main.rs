@@ -150,6 +150,21 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Reproduce a paper: run its bundled cases through both methods (cached), write each
+    /// case's report and the reproduction report reports/<paper>/report.md with figures.
+    Reproduce {
+        /// The paper.
+        #[arg(value_parser = ["fagan2012"])]
+        paper: String,
+        /// Rerun every method even if a cached result matches.
+        #[arg(long)]
+        fresh: bool,
+        /// Re-render from the newest cached runs even if the binary changed (report development).
+        #[arg(long, hide = true)]
+        reuse_cache: bool,
+        #[command(flatten)]
+        run: RunArgs,
+    },
     /// Where each method fails: a declared matrix of variants (SPH without artificial
     /// stress or viscosity, CFL x2 and x4, W/6 spacing; FEM plain Q4, sharp corner,
     /// increments x10, penalty x0.01), each run to completion or failure.
@@ -285,6 +300,19 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             ecap_bench::study_report::write_stability(&case.file.name, &rows, &dir)?;
             println!("stability: {}", dir.join("table.md").display());
             Ok(ExitCode::SUCCESS)
+        }
+        Command::Reproduce { paper: _, fresh, reuse_cache, run } => {
+            set_threads(run.threads)?;
+            let opts = ecap_bench::reproduce::Options {
+                resolution: run.resolution.into(),
+                quiet: run.quiet,
+                fresh,
+                reuse_cache,
+                reports: PathBuf::from("reports"),
+            };
+            let out = ecap_bench::reproduce::reproduce_fagan2012(&opts)?;
+            println!("report: {} ({:.0} s)", out.report.display(), out.wall_s);
+            Ok(if out.all_completed { ExitCode::SUCCESS } else { ExitCode::from(1) })
         }
         Command::Cases => {
             list_cases();

@@ -145,12 +145,14 @@ pub fn references(case: &Case, method: Method) -> BTreeMap<String, (f64, String)
         ecap_scene::iwahashi1996::iwahashi_strain(s.die.phi, s.die.psi),
         "Iwahashi et al. 1996".into(),
     ));
-    if s.die.psi == 0.0 && s.material.hardening_modulus == 0.0 {
-        out.entry("mean_force_n_per_mm".into()).or_insert((
-            ecap_scene::iwahashi1996::slip_line_pressure(s.material.yield_stress) * s.die.width,
-            "slip line p = 2k".into(),
-        ));
-    }
+    // Energy balance of a rigid-plastic billet: F = W (sigma_y0 eps + H eps^2 / 2) with
+    // Iwahashi's eps (for psi = 0, H = 0 the slip-line 2k W).
+    let eps = ecap_scene::iwahashi1996::iwahashi_strain(s.die.phi, s.die.psi);
+    let m = &s.material;
+    out.entry("mean_force_n_per_mm".into()).or_insert((
+        s.die.width * (m.yield_stress * eps + 0.5 * m.hardening_modulus * eps * eps),
+        "energy balance with Iwahashi strain".into(),
+    ));
     out
 }
 

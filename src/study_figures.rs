@@ -45,11 +45,24 @@ fn colour(m: Method) -> RGBColor {
     }
 }
 
+/// A compact tick label: 3 significant digits, no trailing zeros.
+fn short(v: f64) -> String {
+    let s = format!("{v:.3e}");
+    let x: f64 = s.parse().unwrap_or(v);
+    if (1e-3..1e4).contains(&x.abs()) { format!("{x}") } else { format!("{x:.0e}") }
+}
+
 fn log_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     let (lo, hi) = values
         .filter(|v| *v > 0.0 && v.is_finite())
         .fold((f64::INFINITY, 0.0f64), |(lo, hi), v| (lo.min(v), hi.max(v)));
-    if !lo.is_finite() { (1e-3, 1.0) } else { (lo / 2.0, hi * 2.0) }
+    if !lo.is_finite() {
+        return (1e-3, 1.0);
+    }
+    // At least a decade and a half, so the log axis carries tick labels.
+    let (lo, hi) = (lo / 2.0, hi * 2.0);
+    let widen = (30f64.sqrt() / (hi / lo).sqrt()).max(1.0);
+    (lo / widen, hi * widen)
 }
 
 impl ErrorCostFigure {
@@ -70,6 +83,10 @@ impl ErrorCostFigure {
             .map_err(e2s)?;
         chart
             .configure_mesh()
+            .x_labels(6)
+            .y_labels(6)
+            .x_label_formatter(&|v| short(*v))
+            .y_label_formatter(&|v| short(*v))
             .x_desc("wall time (s)")
             .y_desc("relative error")
             .label_style((FONT, 13))
@@ -102,11 +119,14 @@ impl ErrorCostFigure {
             };
             chart.draw_series(pts.iter().map(|p| marker(p.0, p.1))).map_err(e2s)?;
             chart
-                .draw_series(
-                    pts.iter().map(|p| {
-                        Text::new(format!("{} mm", p.2), (p.0, p.1), (FONT, 12).into_font().color(&c))
-                    }),
-                )
+                .draw_series(pts.iter().map(|p| {
+                    // Up and right of the marker by a constant factor on the log axes.
+                    Text::new(
+                        format!("{} mm", p.2),
+                        (p.0 * 1.1, p.1 * 1.25),
+                        (FONT, 12).into_font().color(&c),
+                    )
+                }))
                 .map_err(e2s)?;
         }
         chart
@@ -132,7 +152,7 @@ impl Figure for ErrorCostFigure {
         let (l, r) = root.split_horizontally(650);
         self.panel(&l, "against the method's finest run", |p| p.vs_finest)?;
         match &self.reference {
-            Some(name) => self.panel(&r, &format!("against {name}"), |p| p.vs_reference)?,
+            Some(name) => self.panel(&r, &format!("against the reference: {name}"), |p| p.vs_reference)?,
             None => {
                 r.draw(&Text::new("no analytical or paper value", (150, 250), (FONT, 16))).map_err(e2s)?;
             }

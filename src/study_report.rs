@@ -126,10 +126,22 @@ pub fn write_sweep(sweep: &Sweep, dir: &Path) -> Result<()> {
         let reference = if *key == "field_l2_vs_finest" {
             None
         } else {
-            ["sph", "fem"]
+            let per_method: Vec<String> = ["sph", "fem"]
                 .iter()
-                .find_map(|m| sweep.references.get(&format!("{m}:{key}")))
-                .map(|(_, src)| src.clone())
+                .filter_map(|m| {
+                    sweep.references.get(&format!("{m}:{key}")).map(|(v, _)| format!("{m} {v:.3}"))
+                })
+                .collect();
+            let same = ["sph", "fem"]
+                .iter()
+                .filter_map(|m| sweep.references.get(&format!("{m}:{key}")))
+                .map(|(v, src)| (v.to_bits(), src))
+                .collect::<std::collections::BTreeSet<_>>();
+            match same.len() {
+                0 => None,
+                1 => same.iter().next().map(|(_, src)| src.to_string()),
+                _ => Some(format!("paper values ({})", per_method.join(", "))),
+            }
         };
         let fig = ErrorCostFigure {
             metric: label.to_string(),

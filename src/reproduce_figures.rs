@@ -1,0 +1,427 @@
+//! Figures of the paper reproduction (`reports/fagan2012/`): grids of map panels on one
+//! colour scale (strain fields at given strokes, Figs. 4 and 6; material lines, Fig. 7;
+//! velocity in the corner, Fig. 9) and one force chart for several cases and both
+//! methods (Fig. 8). PNG only, sized for the web.
+
+use anyhow::{Context, Result};
+use ecap_compare::field::{FieldMap, Grid};
+use ecap_compare::figures::Figure;
+use ecap_scene::{Die, Vec2};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::{Path, PathBuf};
+
+const FONT: &str = "sans-serif";
+const DIE_COLOUR: RGBColor = RGBColor(30, 30, 30);
+const TITLE_H: u32 = 44;
+const BAR_W: u32 = 150;
+const X_LABEL: u32 = 38;
+const Y_LABEL: u32 = 48;
+const CAPTION: u32 = 26;
+const MARGIN: u32 = 8;
+
+fn e2s<E: std::fmt::Display>(e: E) -> String {
+    e.to_string()
+}
+
+/// Writes `fig` as `dir/name.png` (atomically: temporary file, then rename).
+pub fn render_png(dir: &Path, name: &str, fig: &impl Figure) -> Result<PathBuf> {
+    ecap_compare::figures::register_font();
+    let path = dir.join(format!("{name}.png"));
+    let tmp = ecap_compare::atomic::temp_path(&path);
+    {
+        let root = BitMapBackend::new(&tmp, fig.size()).into_drawing_area();
+        fig.draw(&root).map_err(|m| anyhow::anyhow!("drawing {name}: {m}"))?;
+        root.present().map_err(|e| anyhow::anyhow!("writing {name}: {e}"))?;
+    }
+    std::fs::rename(&tmp, &path).with_context(|| format!("renaming into {}", path.display()))?;
+    Ok(path)
+}
+
+/// A colour scale with its own label (the bar's axis title).
+#[derive(Clone)]
+pub struct Scale {
+    /// Value at the low end.
+    pub min: f64,
+    /// Value at the high end.
+    pub max: f64,
+    /// The colour map on [0, 1].
+    pub map: fn(f64) -> RGBColor,
+    /// Label of the colour bar.
+    pub label: String,
+}
+
+impl Scale {
+    fn colour(&self, v: f64) -> RGBColor {
+        let span = self.max - self.min;
+        (self.map)(if span > 0.0 { ((v - self.min) / span).clamp(0.0, 1.0) } else { 0.5 })
+    }
+}
+
+/// One map panel: a field on a grid, the billet outline, optional polylines, arrows and
+/// highlighted cells.
+#[derive(Default)]
+pub struct MapPanel {
+    /// Panel caption.
+    pub title: String,
+    /// The field (`None`: the message is shown instead).
+    pub map: Option<FieldMap>,
+    /// Shown when there is no map.
+    pub empty_message: String,
+    /// The billet outline (closed loop).
+    pub outline: Vec<Vec2>,
+    /// Polylines with colour and width (material lines, fitted directions).
+    pub lines: Vec<(Vec<Vec2>, RGBColor, u32)>,
+    /// Arrows: start point and vector, both mm.
+    pub arrows: Vec<(Vec2, Vec2)>,
+    /// Grid cells drawn in `highlight_colour` instead of the scale (e.g. near-stagnant material).
+    pub highlight: Vec<bool>,
+}
+
+/// Panels in a grid of `cols` columns on one colour scale, die drawn in each.
+pub struct MapGridFigure<'a> {
+    /// Figure title.
+    pub title: String,
+    /// Panels, row-major.
+    pub panels: Vec<MapPanel>,
+    /// Columns.
+    pub cols: usize,
+    /// The shared colour scale.
+    pub scale: Scale,
+    /// Colour of highlighted cells.
+    pub highlight_colour: RGBColor,
+    /// The die.
+    pub die: &'a Die,
+    /// Per-panel dies, cycling over the panels (empty: `die` everywhere).
+    pub dies: Vec<&'a Die>,
+    /// Plotted region, mm.
+    pub extent: [Vec2; 2],
+    /// Width of one panel, px.
+    pub panel_w: u32,
+}
+
+impl MapGridFigure<'_> {
+    fn rows(&self) -> usize {
+        self.panels.len().div_ceil(self.cols.max(1)).max(1)
+    }
+
+    fn panel_h(&self) -> u32 {
+        let [lo, hi] = self.extent;
+        let plot_w = (self.panel_w - Y_LABEL - 2 * MARGIN) as f64;
+        let plot_h = plot_w * (hi[1] - lo[1]) / (hi[0] - lo[0]).max(1e-9);
+        plot_h.round() as u32 + X_LABEL + CAPTION + 2 * MARGIN
+    }
+
+    /// A grid over the extent with about two pixels per cell (the same for every panel).
+    pub fn grid(extent: [Vec2; 2], panel_w: u32) -> Grid {
+        let plot_w = (panel_w - Y_LABEL - 2 * MARGIN) as f64;
+        let spacing = (extent[1][0] - extent[0][0]) / (0.5 * plot_w);
+        Grid::covering(extent, spacing, 400_000)
+    }
+}
+
+fn draw_die<DB: DrawingBackend, CT: CoordTranslate<From = (f64, f64)>>(
+    chart: &mut ChartContext<'_, DB, CT>,
+    die: &Die,
+    extent: f64,
+) -> Result<(), String> {
+    for wall in die.outline(extent) {
+        chart
+            .draw_series(LineSeries::new(wall.into_iter().map(|p| (p[0], p[1])), DIE_COLOUR.stroke_width(3)))
+            .map_err(e2s)?;
+    }
+    Ok(())
+}
+
+fn closed(l: &[Vec2]) -> Vec<(f64, f64)> {
+    let mut v: Vec<(f64, f64)> = l.iter().map(|p| (p[0], p[1])).collect();
+    if let Some(&f) = v.first() {
+        v.push(f);
+    }
+    v
+}
+
+impl Figure for MapGridFigure<'_> {
+    fn size(&self) -> (u32, u32) {
+        (self.panel_w * self.cols as u32 + BAR_W, self.panel_h() * self.rows() as u32 + TITLE_H)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        root.fill(&WHITE).map_err(e2s)?;
+        let (title, body) = root.split_vertically(TITLE_H);
+        title.draw_text(&self.title, &(FONT, 20).into_text_style(&title), (10, 12)).map_err(e2s)?;
+        let (maps, bar) = body.split_horizontally(self.panel_w * self.cols as u32);
+        let areas = maps.split_evenly((self.rows(), self.cols));
+        let [lo, hi] = self.extent;
+        let die_ext = 1.5 * lo[0].abs().max(lo[1].abs()).max(hi[0].abs()).max(hi[1].abs());
+        for (k, (panel, area)) in self.panels.iter().zip(areas.iter()).enumerate() {
+            let die = if self.dies.is_empty() { self.die } else { self.dies[k % self.dies.len()] };
+            let mut chart = ChartBuilder::on(area)
+                .caption(&panel.title, (FONT, 15))
+                .margin(MARGIN)
+                .x_label_area_size(X_LABEL)
+                .y_label_area_size(Y_LABEL)
+                .build_cartesian_2d(lo[0]..hi[0], lo[1]..hi[1])
+                .map_err(e2s)?;
+            chart
+                .configure_mesh()
+                .disable_mesh()
+                .x_desc("x (mm)")
+                .y_desc("y (mm)")
+                .x_labels(6)
+                .y_labels(6)
+                .label_style((FONT, 12))
+                .axis_desc_style((FONT, 13))
+                .draw()
+                .map_err(e2s)?;
+            match &panel.map {
+                Some(m) => {
+                    let g = &m.grid;
+                    let h = 0.5 * g.spacing;
+                    let hl = &panel.highlight;
+                    chart
+                        .draw_series((0..g.ny).flat_map(|j| (0..g.nx).map(move |i| (i, j))).filter_map(
+                            |(i, j)| {
+                                let k = j * g.nx + i;
+                                let v = m.values[k]?;
+                                let c = g.centre(i, j);
+                                let col = if hl.get(k).copied().unwrap_or(false) {
+                                    self.highlight_colour
+                                } else {
+                                    self.scale.colour(v)
+                                };
+                                Some(Rectangle::new(
+                                    [(c[0] - h, c[1] - h), (c[0] + h, c[1] + h)],
+                                    col.filled(),
+                                ))
+                            },
+                        ))
+                        .map_err(e2s)?;
+                }
+                None => {
+                    let mid = (0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]));
+                    let style =
+                        (FONT, 14).into_font().color(&BLACK).pos(plotters::style::text_anchor::Pos::new(
+                            plotters::style::text_anchor::HPos::Center,
+                            plotters::style::text_anchor::VPos::Center,
+                        ));
+                    chart
+                        .draw_series(std::iter::once(Text::new(panel.empty_message.clone(), mid, style)))
+                        .map_err(e2s)?;
+                }
+            }
+            if panel.outline.len() >= 3 {
+                chart
+                    .draw_series(LineSeries::new(
+                        closed(&panel.outline),
+                        RGBColor(60, 60, 60).stroke_width(1),
+                    ))
+                    .map_err(e2s)?;
+            }
+            for (l, c, w) in &panel.lines {
+                chart
+                    .draw_series(LineSeries::new(l.iter().map(|p| (p[0], p[1])), c.stroke_width(*w)))
+                    .map_err(e2s)?;
+            }
+            for (p, v) in &panel.arrows {
+                let len = (v[0] * v[0] + v[1] * v[1]).sqrt();
+                if len <= 1e-9 {
+                    continue;
+                }
+                let tip = [p[0] + v[0], p[1] + v[1]];
+                let head = (0.35 * len).min(0.6);
+                let (ux, uy) = (v[0] / len, v[1] / len);
+                let (c, s) = (0.5f64.cos() * head, 0.5f64.sin() * head);
+                let l1 = (tip[0] - c * ux + s * uy, tip[1] - c * uy - s * ux);
+                let l2 = (tip[0] - c * ux - s * uy, tip[1] - c * uy + s * ux);
+                let style = BLACK.stroke_width(1);
+                chart
+                    .draw_series(std::iter::once(PathElement::new(
+                        vec![(p[0], p[1]), (tip[0], tip[1]), l1, (tip[0], tip[1]), l2],
+                        style,
+                    )))
+                    .map_err(e2s)?;
+            }
+            draw_die(&mut chart, die, die_ext)?;
+        }
+        draw_bar(&bar, &self.scale, self.panel_h())
+    }
+}
+
+fn draw_bar<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    s: &Scale,
+    panel_h: u32,
+) -> Result<(), String> {
+    let (lo, hi) = if s.max > s.min { (s.min, s.max) } else { (s.min - 0.5, s.min + 0.5) };
+    let (top, _) = area.split_vertically(panel_h.max(200));
+    let mut chart = ChartBuilder::on(&top)
+        .margin_top(CAPTION + MARGIN)
+        .margin_bottom(X_LABEL + MARGIN)
+        .margin_left(4)
+        .margin_right(60)
+        .y_label_area_size(64)
+        .build_cartesian_2d(0.0..1.0, lo..hi)
+        .map_err(e2s)?;
+    let n = 128;
+    chart
+        .draw_series((0..n).map(|k| {
+            let a = lo + (hi - lo) * k as f64 / n as f64;
+            let b = lo + (hi - lo) * (k + 1) as f64 / n as f64;
+            Rectangle::new([(0.0, a), (1.0, b)], s.colour(0.5 * (a + b)).filled())
+        }))
+        .map_err(e2s)?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .disable_x_axis()
+        .y_desc(s.label.as_str())
+        .label_style((FONT, 12))
+        .axis_desc_style((FONT, 13))
+        .draw()
+        .map_err(e2s)?;
+    Ok(())
+}
+
+/// One force history on the chart.
+pub struct ForceLine {
+    /// Legend text.
+    pub name: String,
+    /// Colour.
+    pub colour: RGBColor,
+    /// Dashed (FEM) or solid (SPH).
+    pub dashed: bool,
+    /// `(stroke mm, force N/mm)`.
+    pub points: Vec<(f64, f64)>,
+    /// Mean over the second half of the stroke, N/mm (drawn as a thin horizontal line).
+    pub mean: Option<f64>,
+}
+
+/// Piston force against displacement, several cases and both methods (Fig. 8).
+pub struct ForceChart {
+    /// Title.
+    pub title: String,
+    /// Curves.
+    pub lines: Vec<ForceLine>,
+    /// Horizontal reference levels: legend text, colour, N/mm.
+    pub levels: Vec<(String, RGBColor, f64)>,
+    /// The stroke, mm.
+    pub stroke_mm: f64,
+}
+
+impl Figure for ForceChart {
+    fn size(&self) -> (u32, u32) {
+        (1100, 640)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        root.fill(&WHITE).map_err(e2s)?;
+        let kn = 1e-3;
+        let fmax = self
+            .lines
+            .iter()
+            .flat_map(|l| l.points.iter().map(|p| p.1))
+            .chain(self.levels.iter().map(|l| l.2))
+            .fold(0.0f64, f64::max)
+            * kn;
+        let fmin = self.lines.iter().flat_map(|l| l.points.iter().map(|p| p.1)).fold(0.0f64, f64::min) * kn;
+        let top = if fmax > 0.0 { 1.45 * fmax } else { 1.0 };
+        let bottom = 1.1 * fmin;
+        let mut chart = ChartBuilder::on(root)
+            .caption(&self.title, (FONT, 19))
+            .margin(16)
+            .x_label_area_size(46)
+            .y_label_area_size(70)
+            .build_cartesian_2d(0.0..self.stroke_mm.max(1e-3) * 1.02, bottom..top)
+            .map_err(e2s)?;
+        chart
+            .configure_mesh()
+            .light_line_style(RGBColor(240, 240, 240))
+            .bold_line_style(RGBColor(215, 215, 215))
+            .x_desc("piston displacement from the resting start (mm)")
+            .y_desc("piston force per unit thickness (kN/mm)")
+            .label_style((FONT, 14))
+            .axis_desc_style((FONT, 15))
+            .draw()
+            .map_err(e2s)?;
+        chart
+            .draw_series(std::iter::once(Rectangle::new(
+                [(0.5 * self.stroke_mm, bottom), (self.stroke_mm, top)],
+                RGBColor(240, 232, 190).mix(0.45).filled(),
+            )))
+            .map_err(e2s)?;
+        for (name, col, v) in &self.levels {
+            let col = *col;
+            chart
+                .draw_series(DashedLineSeries::new(
+                    [(0.0, v * kn), (self.stroke_mm, v * kn)],
+                    3,
+                    5,
+                    col.stroke_width(1),
+                ))
+                .map_err(e2s)?
+                .label(name.clone())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], col.stroke_width(1)));
+        }
+        for l in &self.lines {
+            let col = l.colour;
+            let pts: Vec<(f64, f64)> = l.points.iter().map(|p| (p.0, p.1 * kn)).collect();
+            let label = match l.mean {
+                Some(m) => format!("{} — mean 2nd half {:.2} kN/mm", l.name, m * kn),
+                None => format!("{} — stroke not reached", l.name),
+            };
+            if l.dashed {
+                chart
+                    .draw_series(DashedLineSeries::new(pts, 9, 5, col.stroke_width(2)))
+                    .map_err(e2s)?
+                    .label(label)
+                    .legend(move |(x, y)| {
+                        PathElement::new(
+                            vec![(x, y), (x + 9, y), (x + 14, y), (x + 24, y)],
+                            col.stroke_width(2),
+                        )
+                    });
+            } else {
+                chart
+                    .draw_series(LineSeries::new(pts, col.stroke_width(2)))
+                    .map_err(e2s)?
+                    .label(label)
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], col.stroke_width(2)));
+            }
+            if let Some(m) = l.mean {
+                chart
+                    .draw_series(LineSeries::new(
+                        [(0.5 * self.stroke_mm, m * kn), (self.stroke_mm, m * kn)],
+                        col.mix(0.8).stroke_width(1),
+                    ))
+                    .map_err(e2s)?;
+            }
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
+            .background_style(WHITE.mix(0.92))
+            .border_style(BLACK)
+            .label_font((FONT, 13))
+            .draw()
+            .map_err(e2s)?;
+        Ok(())
+    }
+}
+
+/// A white-to-dark-blue sequential map for speeds, `t` in [0, 1].
+pub fn speed_map(t: f64) -> RGBColor {
+    const C: [(f64, f64, f64); 5] = [
+        (250.0, 250.0, 250.0),
+        (198.0, 219.0, 239.0),
+        (107.0, 174.0, 214.0),
+        (33.0, 113.0, 181.0),
+        (8.0, 48.0, 107.0),
+    ];
+    let t = if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.0 };
+    let x = t * (C.len() - 1) as f64;
+    let i = (x.floor() as usize).min(C.len() - 2);
+    let f = x - i as f64;
+    let m = |a: f64, b: f64| (a + f * (b - a)).round().clamp(0.0, 255.0) as u8;
+    RGBColor(m(C[i].0, C[i + 1].0), m(C[i].1, C[i + 1].1), m(C[i].2, C[i + 1].2))
+}
