@@ -569,9 +569,10 @@ pub fn rows(ctx: &Ctx) -> Vec<Row> {
         digits: 3,
         why: format!(
             "Iwahashi gives {e0:.3} for a billet that follows the sharp corner; the paper's SPH is 20 % below it. \
-             Ours is {} Iwahashi: {}. The band (material initially {}–{} mm above the lower face, full width) is \
+             Ours is {} (SPH) / {} (FEM) from Iwahashi: {}. The band (material initially {}–{} mm above the lower face, full width) is \
              our reading of the paper's ABCD, which Fig. 1 shows without coordinates.",
-            pct(rel(a0.0, Some(e0))).replace('+', "+").to_string() + " (SPH) / " + &pct(rel(a0.1, Some(e0))) + " (FEM) from",
+            pct(rel(a0.0, Some(e0))),
+            pct(rel(a0.1, Some(e0))),
             if a0.0.zip(a0.1).is_some_and(|(s, f)| s < 0.9 * e0 && f < 0.9 * e0) {
                 "the corner is not filled sharply (the material rounds it, like a die with psi > 0), which lowers the strain below the sharp-corner formula in both methods"
             } else {
@@ -648,19 +649,16 @@ pub fn rows(ctx: &Ctx) -> Vec<Row> {
         paper: (Some(0.0), Some(0.0)),
         paper_text: "0 (\"completely fills the corner\")".into(),
         digits: 1,
-        why: format!(
-            "{}",
-            if pe0.0.zip(pe0.1).is_some_and(|(a, b)| a < 10.0 && b < 10.0) {
-                "Both fill the corner (psi_eff < 10°), as in the paper.".to_string()
-            } else {
-                format!(
-                    "Our perfectly plastic billet leaves a gap in the corner (corner-gap area {} / {} mm² SPH / FEM): \
-                     it rounds the corner instead of filling it; see the corner section.",
-                    f(ctx.psi0.cmp.sph.corner_gap_mm2, 1),
-                    f(ctx.psi0.cmp.fem.corner_gap_mm2, 1)
-                )
-            }
-        ),
+        why: if pe0.0.zip(pe0.1).is_some_and(|(a, b)| a < 10.0 && b < 10.0) {
+            "Both fill the corner (psi_eff < 10°), as in the paper.".to_string()
+        } else {
+            format!(
+                "Our perfectly plastic billet leaves a gap in the corner (corner-gap area {} / {} mm² SPH / FEM): \
+                 it rounds the corner instead of filling it; see the corner section.",
+                f(ctx.psi0.cmp.sph.corner_gap_mm2, 1),
+                f(ctx.psi0.cmp.fem.corner_gap_mm2, 1)
+            )
+        },
     });
     for (c, name, paper_val) in
         [(ctx.psi0, "H = 0", paper::ANALYTIC_H0), (ctx.hard, "H = 1.86 GPa", paper::IWAHASHI_H186)]

@@ -2,5 +2,6 @@
 mod verification {
     mod compare;
     mod fem;
+    mod reproduce;
     mod sph;
 }
