@@ -506,14 +506,15 @@ pub fn rows(ctx: &Ctx) -> Vec<Row> {
         why: format!(
             "{} The tip height is our definition (the paper gives none): the cross-channel extent of the \
              leading face within {tol_tip:.3} mm of its foremost point, after a 40 mm stroke counted from the \
-             billet resting on the die (the paper states no stroke origin); the tip is only ≈ {sph_pts:.0} SPH \
-             spacing(s) long at this resolution, so it is quantised to the spacing{}.",
+             billet resting on the die (the paper states no stroke origin). That band is {sph_pts:.1} SPH \
+             spacing(s) deep here, so which particles of the face count as tip changes in whole rows, and the \
+             height with it{}.",
             if close {
                 "Both within 15 % of the paper's."
             } else {
-                "Outside 15 % of the paper's."
+                "Not both within 15 % of the paper's."
             },
-            if coarse { " — the coarse runs resolve the front end least" } else { "" }
+            if coarse { "; the coarse runs resolve the front end least" } else { "" }
         ),
     });
     let rd = rel(t.0, t.1);

@@ -370,7 +370,16 @@ pub fn stability(
                 cache_dir: Some(PathBuf::from(cache_dir)),
             };
             let method = v.method;
-            Box::new(move || run_method(c, method, &opts)) as Box<dyn FnOnce() -> Result<RunResult> + Send>
+            // A solver that refuses the variant's settings is an outcome of the study too.
+            Box::new(move || {
+                run_method(c, method, &opts).or_else(|e| {
+                    let mut r =
+                        RunResult::not_implemented(method, &c.file.name, opts.resolution_mm, c.scene.stroke);
+                    r.status = Status::Failed;
+                    r.reason = format!("rejected before the first step: {e:#}");
+                    Ok(r)
+                })
+            }) as Box<dyn FnOnce() -> Result<RunResult> + Send>
         })
         .collect();
     let results: Vec<RunResult> =
@@ -395,9 +404,10 @@ pub fn stability(
             let base = baseline(variant.method);
             StabilityRow {
                 stroke_fraction: if r.stroke_mm > 0.0 { r.stroke_reached_mm / r.stroke_mm } else { 0.0 },
+                // Only variants of the same die are comparable with the baseline.
                 tip_error_vs_baseline: tip
                     .zip(base)
-                    .filter(|(_, b)| *b != 0.0)
+                    .filter(|(_, b)| *b != 0.0 && !variant.name.contains("sharp-corner"))
                     .map(|(t, b)| ((t - b) / b).abs()),
                 tip_height_mm: tip,
                 run: r.summary(),

@@ -212,7 +212,7 @@ impl Figure for StabilityFigure {
             .margin(14)
             .x_label_area_size(45)
             .y_label_area_size(230)
-            .build_cartesian_2d(0.0..1.25f64, (0..n).into_segmented())
+            .build_cartesian_2d(0.0..1.25f64, (0..n - 1).into_segmented())
             .map_err(e2s)?;
         let names: Vec<String> = self.bars.iter().map(|b| b.name.clone()).collect();
         chart
@@ -221,7 +221,7 @@ impl Figure for StabilityFigure {
             .x_desc("stroke reached / stroke")
             .y_labels(n)
             .y_label_formatter(&|v| match v {
-                SegmentValue::CenterOf(i) => names.get(*i).cloned().unwrap_or_default(),
+                SegmentValue::CenterOf(i) => names.get(n - 1 - *i).cloned().unwrap_or_default(),
                 _ => String::new(),
             })
             .label_style((FONT, 13))
@@ -237,7 +237,9 @@ impl Figure for StabilityFigure {
                 OUTCOME_COLOURS[k % OUTCOME_COLOURS.len()]
             }
         };
-        for (i, b) in self.bars.iter().enumerate() {
+        for (k, b) in self.bars.iter().enumerate() {
+            // First variant at the top.
+            let i = n - 1 - k;
             let c = bar_colour(b);
             chart
                 .draw_series(std::iter::once(Rectangle::new(

@@ -235,7 +235,7 @@ pub fn write_stability(case: &str, rows: &[StabilityRow], dir: &Path) -> Result<
             r.variant.name,
             r.variant.method,
             r.variant.description,
-            r.variant.resolution_mm,
+            (r.variant.resolution_mm * 1000.0).round() / 1000.0,
             outcome,
             100.0 * r.stroke_fraction,
             opt(r.tip_height_mm, 3),

@@ -1,0 +1,87 @@
+//! The studies of issue 6 on a shortened case (12 mm stroke, 2.0 and 1.5 mm rungs), so
+//! the whole pipeline runs in the test suite: every chart and table, checked data.
+
+use ecap_bench::studies::{stability, sweep};
+use ecap_bench::study_report::{write_stability, write_sweep};
+use ecap_scene::{Case, Method, Status};
+
+fn short_case() -> Case {
+    let text = include_str!("../../cases/fagan2012-psi45.toml")
+        .replace("name = \"fagan2012-psi45\"", "name = \"studies-test\"")
+        .replace("stroke_mm = 40.0", "stroke_mm = 12.0")
+        .replace(
+            "coarse = { sph_spacing_mm = 0.625, fem_element_mm = 0.625 }",
+            "coarse = { sph_spacing_mm = 1.5, fem_element_mm = 1.5 }",
+        );
+    Case::parse(&text, "studies-test").expect("valid shortened case")
+}
+
+fn out_dir(name: &str) -> std::path::PathBuf {
+    let d = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+#[test]
+fn a_two_rung_sweep_writes_every_chart_and_consistent_data() {
+    let case = short_case();
+    let dir = out_dir("sweep");
+    let ladders = vec![(Method::Sph, vec![2.0, 1.5]), (Method::Fem, vec![2.0, 1.5])];
+    let (s, _) = sweep(&case, &ladders, &dir.join("cache"), 1, 2, true).unwrap();
+    write_sweep(&s, &dir).unwrap();
+    for f in ["table.md", "table.csv", "sweep.json"] {
+        assert!(dir.join(f).is_file(), "{f} missing");
+    }
+    for (key, _) in ecap_bench::studies::HEADLINE_METRICS {
+        let png = dir.join(format!("error_vs_cost_{key}.png"));
+        assert!(
+            std::fs::metadata(&png).map(|m| m.len() > 10_000).unwrap_or(false),
+            "{png:?} missing or empty"
+        );
+    }
+    for m in [Method::Sph, Method::Fem] {
+        let rungs: Vec<_> = s.rungs.iter().filter(|r| r.method == m).collect();
+        assert_eq!(rungs.len(), 2);
+        assert!(rungs.iter().all(|r| r.run.status == Status::Completed), "{m}: {:?}", rungs[0].run.reason);
+        let (coarse, fine) = (rungs[0], rungs[1]);
+        // Cost rises with resolution: more points and more steps (SPH) or Newton iterations (FEM).
+        assert!(fine.run.points > coarse.run.points);
+        assert!(fine.run.steps + fine.run.iterations > coarse.run.steps + coarse.run.iterations);
+        // The finest run has zero self-error; the other's errors are finite.
+        assert_eq!(fine.metrics.field_l2_vs_finest, Some(0.0));
+        for e in fine.error_vs_finest.values() {
+            assert_eq!(*e, 0.0);
+        }
+        assert!(!coarse.error_vs_finest.is_empty());
+        for e in coarse.error_vs_finest.values().chain(coarse.error_vs_reference.values()) {
+            assert!(e.is_finite() && *e >= 0.0);
+        }
+        assert!(coarse.metrics.field_l2_vs_finest.is_some_and(|e| e > 0.0 && e < 1.0));
+    }
+}
+
+#[test]
+fn stability_matrix_fails_sph_at_cfl_x4_and_completes_the_baseline() {
+    let case = short_case();
+    let dir = out_dir("stability");
+    let rows = stability(&case, &dir.join("cache"), 2, 2, true).unwrap();
+    write_stability(&case.file.name, &rows, &dir).unwrap();
+    assert!(std::fs::metadata(dir.join("stability.png")).map(|m| m.len() > 10_000).unwrap_or(false));
+    assert!(dir.join("table.md").is_file() && dir.join("stability.csv").is_file());
+    let row =
+        |name: &str| rows.iter().find(|r| r.variant.name == name).unwrap_or_else(|| panic!("no {name}"));
+    let cfl4 = row("sph-cfl-x4");
+    assert_eq!(cfl4.run.status, Status::Failed, "CFL x4 must not complete");
+    assert!(cfl4.stroke_fraction < 1.0);
+    let reason = cfl4.run.reason.to_lowercase();
+    assert!(
+        ["nan", "unstable", "escap", "outside", "kinetic", "blow"].iter().any(|w| reason.contains(w)),
+        "CFL x4 must fail by an instability, not `{}`",
+        cfl4.run.reason
+    );
+    for name in ["sph-baseline", "fem-baseline"] {
+        let r = row(name);
+        assert_eq!(r.run.status, Status::Completed, "{name}: {}", r.run.reason);
+        assert_eq!(r.tip_error_vs_baseline, Some(0.0));
+    }
+}
