@@ -258,7 +258,7 @@ impl MeshSampler {
         for k in self.grid.near(p, 0.0) {
             let c = self.cells[k as usize];
             let x = c.map(|i| self.pos[i as usize]);
-            let (lo, hi) = (bbox_of(&x)?[0], bbox_of(&x)?[1]);
+            let [lo, hi] = bbox_of(&x)?;
             if p[0] < lo[0] || p[0] > hi[0] || p[1] < lo[1] || p[1] > hi[1] {
                 continue;
             }

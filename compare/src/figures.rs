@@ -9,6 +9,7 @@ use crate::geometry::dot;
 use crate::tip_height::Tip;
 use ecap_scene::{Die, HistorySample, Vec2};
 use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 use std::path::Path;
@@ -162,20 +163,76 @@ impl FieldFigure<'_> {
     }
 }
 
-fn draw_die<DB: DrawingBackend, CT: CoordTranslate<From = (f64, f64)>>(
-    chart: &mut ChartContext<'_, DB, CT>,
+/// The parts of the polyline `pts` inside the box `[lo, hi]` (Liang–Barsky clipping of
+/// each segment; consecutive visible segments joined), so nothing is drawn outside a chart.
+pub fn clip_polyline(pts: &[(f64, f64)], lo: Vec2, hi: Vec2) -> Vec<Vec<(f64, f64)>> {
+    let mut runs: Vec<Vec<(f64, f64)>> = Vec::new();
+    let mut open = false;
+    for w in pts.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+        let (mut t0, mut t1) = (0.0f64, 1.0f64);
+        let mut visible = true;
+        for (p, q) in [(-dx, a.0 - lo[0]), (dx, hi[0] - a.0), (-dy, a.1 - lo[1]), (dy, hi[1] - a.1)] {
+            if p == 0.0 {
+                if q < 0.0 {
+                    visible = false;
+                }
+            } else {
+                let t = q / p;
+                if p < 0.0 {
+                    t0 = t0.max(t);
+                } else {
+                    t1 = t1.min(t);
+                }
+            }
+        }
+        if !visible || t0 > t1 {
+            open = false;
+            continue;
+        }
+        let pa = (a.0 + t0 * dx, a.1 + t0 * dy);
+        let pb = (a.0 + t1 * dx, a.1 + t1 * dy);
+        if !open || t0 > 0.0 {
+            runs.push(vec![pa]);
+        }
+        runs.last_mut().expect("pushed").push(pb);
+        open = t1 >= 1.0;
+    }
+    runs
+}
+
+/// Draws `pts` clipped to `[lo, hi]`; with a label, adds a legend entry of that style.
+fn draw_clipped<DB: DrawingBackend>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    pts: &[(f64, f64)],
+    style: ShapeStyle,
+    label: Option<String>,
+) -> Result<(), String> {
+    let (xr, yr) = (chart.x_range(), chart.y_range());
+    for run in clip_polyline(pts, [xr.start, yr.start], [xr.end, yr.end]) {
+        chart.draw_series(LineSeries::new(run, style)).map_err(e2s)?;
+    }
+    if let Some(l) = label {
+        chart
+            .draw_series(LineSeries::new(std::iter::empty(), style))
+            .map_err(e2s)?
+            .label(l)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
+    }
+    Ok(())
+}
+
+fn draw_die<DB: DrawingBackend>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
     die: &Die,
     extent: f64,
     label: bool,
 ) -> Result<(), String> {
     for (k, wall) in die.outline(extent).into_iter().enumerate() {
-        let s = chart
-            .draw_series(LineSeries::new(wall.into_iter().map(|p| (p[0], p[1])), DIE_COLOUR.stroke_width(3)))
-            .map_err(e2s)?;
-        if label && k == 0 {
-            s.label("die wall")
-                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], DIE_COLOUR.stroke_width(3)));
-        }
+        let pts: Vec<(f64, f64)> = wall.into_iter().map(|p| (p[0], p[1])).collect();
+        let l = (label && k == 0).then(|| "die wall".to_string());
+        draw_clipped(chart, &pts, DIE_COLOUR.stroke_width(3), l)?;
     }
     Ok(())
 }
@@ -255,7 +312,7 @@ impl Figure for FieldFigure<'_> {
                 }
             }
             for (o, c) in &panel.outlines {
-                chart.draw_series(LineSeries::new(closed(o), c.stroke_width(1))).map_err(e2s)?;
+                draw_clipped(&mut chart, &closed(o), c.stroke_width(1), None)?;
             }
             draw_die(&mut chart, self.die, die_extent(self.extent), false)?;
         }
@@ -285,6 +342,10 @@ fn draw_colour_bar<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, s: &Colour
         .configure_mesh()
         .disable_mesh()
         .disable_x_axis()
+        .y_label_formatter(&|v: &f64| {
+            let v = if v.abs() < 1e-9 * (hi - lo) { 0.0 } else { *v };
+            format!("{v:.2}")
+        })
         .y_desc(s.label)
         .label_style((FONT, 14))
         .axis_desc_style((FONT, 15))
@@ -401,11 +462,12 @@ impl Figure for FrontEndFigure<'_> {
         let at = |s: f64, c: f64| (s * e[0] + c * n[0], s * e[1] + c * n[1]);
         for (k, c) in self.curves.iter().enumerate() {
             let col = c.colour;
-            chart
-                .draw_series(LineSeries::new(closed(c.boundary), col.stroke_width(2)))
-                .map_err(e2s)?
-                .label(format!("{} outline", c.name))
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(2)));
+            draw_clipped(
+                &mut chart,
+                &closed(c.boundary),
+                col.stroke_width(2),
+                Some(format!("{} outline", c.name)),
+            )?;
             chart
                 .draw_series(c.face.iter().map(|p| Circle::new((p[0], p[1]), 3, col.filled())))
                 .map_err(e2s)?
@@ -430,7 +492,7 @@ impl Figure for FrontEndFigure<'_> {
                 ];
                 for (i, l) in lines.into_iter().enumerate() {
                     let style = if i == 3 { col.mix(0.6).stroke_width(1) } else { col.stroke_width(3) };
-                    chart.draw_series(LineSeries::new(l, style)).map_err(e2s)?;
+                    draw_clipped(&mut chart, &l, style, None)?;
                 }
             }
         }
