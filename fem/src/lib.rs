@@ -1,6 +1,27 @@
 //! Implicit updated-Lagrangian plane-strain FEM reference for the ECAP billet (SPEC §3).
+//!
+//! - [`exponential_map`]: finite-strain J2 (log strain, exponential map) and its tangent;
+//! - [`q4_fbar`]: the F-bar (or plain) 4-node quadrilateral;
+//! - [`contact`]: penalty contact against signed-distance obstacles (the die, flat walls);
+//! - [`model`]: a general problem (mesh, prescribed dofs, obstacles) and its Newton solver;
+//! - [`ecap`]: the ECAP run producing the common [`RunResult`].
 
-use ecap_scene::{FemSettings, Method, Progress, RunResult, Scene};
+// Tensor components are written with index loops so they read like the equations.
+#![allow(clippy::needless_range_loop)]
+
+pub mod contact;
+pub mod ecap;
+pub mod exponential_map;
+pub mod linear;
+pub mod mesh;
+pub mod model;
+pub mod q4_fbar;
+
+pub use contact::{FlatWall, Obstacle};
+pub use mesh::Mesh;
+pub use model::{IncrementError, IncrementReport, Model, NewtonSettings, Solver};
+
+use ecap_scene::{FemSettings, Progress, RunResult, Scene};
 use thiserror::Error;
 
 /// Errors that prevent an FEM run from starting (a run that fails part way is a
@@ -12,12 +33,12 @@ pub enum FemError {
     Settings(String),
 }
 
-/// Runs the scene with FEM at `settings.element_mm`.
+/// Runs the scene with FEM at `settings.element_mm` (SPEC §3).
 pub fn run(
     scene: &Scene,
     settings: &FemSettings,
     case: &str,
-    _progress: &dyn Progress,
+    progress: &dyn Progress,
 ) -> Result<RunResult, FemError> {
-    Ok(RunResult::not_implemented(Method::Fem, case, settings.element_mm, scene.stroke))
+    ecap::run(scene, settings, case, progress)
 }

@@ -1,1 +1,462 @@
-//! Tests (to be written).
+//! FEM verification (SPEC §3): patch test, locking, constitutive update, Newton convergence,
+//! contact, and the ECAP runs. Each test states its reference and tolerance.
+
+use ecap_fem::{FlatWall, IncrementReport, Mesh, Model, NewtonSettings, Solver};
+use ecap_scene::{Element, Material, Quiet, ResolutionName, Status, resolve_case};
+use nalgebra::{Matrix3, SymmetricEigen};
+
+fn material(e: f64, nu: f64, sigma_y: f64, h: f64) -> Material {
+    Material {
+        density: 8.96e-9,
+        youngs_modulus: e,
+        poisson_ratio: nu,
+        yield_stress: sigma_y,
+        hardening_modulus: h,
+    }
+}
+
+/// Copper alloy of the paper (E 124 GPa, nu 0.33, sigma_y0 400 MPa) with hardening `h`.
+fn copper(h: f64) -> Material {
+    material(124_000.0, 0.33, 400.0, h)
+}
+
+/// Newton controls; `floor` (N/mm) is the force scale below which residuals are absolute.
+fn newton(tol: f64, floor: f64) -> NewtonSettings {
+    NewtonSettings { tolerance: tol, max_iterations: 25, line_search: true, force_floor: floor }
+}
+
+fn model(mesh: Mesh, mat: Material, element: Element, constrained: Vec<usize>) -> Model {
+    Model {
+        mesh,
+        material: mat,
+        element,
+        constrained,
+        obstacles: Vec::new(),
+        penalty: 0.0,
+        gap_tolerance: 0.0,
+        loads: Vec::new(),
+    }
+}
+
+/// Hencky hyperelastic Cauchy stress `[xx, yy, zz, xy]` for an in-plane F (plane strain):
+/// `tau = K tr(eps) I + 2G dev(eps)`, `eps = 1/2 ln(F F^T)`, `sigma = tau / J`.
+fn hencky_stress(f: [[f64; 2]; 2], mat: &Material) -> [f64; 4] {
+    let f3 = Matrix3::new(f[0][0], f[0][1], 0.0, f[1][0], f[1][1], 0.0, 0.0, 0.0, 1.0);
+    let b = f3 * f3.transpose();
+    let eig = SymmetricEigen::new(b);
+    let ln = eig.eigenvalues.map(|l| 0.5 * l.ln());
+    let eps = eig.eigenvectors * Matrix3::from_diagonal(&ln) * eig.eigenvectors.transpose();
+    let tr = eps.trace();
+    let (k, g) = (mat.bulk_modulus(), mat.shear_modulus());
+    let tau = Matrix3::identity() * (k * tr) + (eps - Matrix3::identity() * (tr / 3.0)) * (2.0 * g);
+    let j = f3.determinant();
+    [tau[(0, 0)] / j, tau[(1, 1)] / j, tau[(2, 2)] / j, tau[(0, 1)] / j]
+}
+
+/// Distorted 2x2 patch on [0,2]^2: the inner and mid-side nodes moved off the grid.
+fn distorted_patch() -> Mesh {
+    let mut mesh = Mesh::rectangle([0.0, 0.0], 2.0, 2.0, 2, 2);
+    mesh.nodes[1] = [0.9, 0.05];
+    mesh.nodes[3] = [-0.1, 0.9];
+    mesh.nodes[4] = [1.15, 0.8];
+    mesh.nodes[5] = [2.1, 1.2];
+    mesh.nodes[7] = [1.2, 1.9];
+    mesh
+}
+
+/// Runs the patch with every boundary node prescribed to `u = A X` in `steps` increments
+/// and returns the solver.
+fn run_patch(element: Element, a: [[f64; 2]; 2], steps: usize, mat: Material) -> Solver {
+    let mesh = distorted_patch();
+    let boundary = mesh.sets.boundary.clone();
+    let constrained: Vec<usize> = boundary.iter().flat_map(|&n| [2 * n, 2 * n + 1]).collect();
+    let nodes = mesh.nodes.clone();
+    let mut solver = Solver::new(model(mesh, mat, element, constrained)).unwrap();
+    for s in 1..=steps {
+        let l = s as f64 / steps as f64;
+        let prescribed: Vec<f64> = boundary
+            .iter()
+            .flat_map(|&n| {
+                let x = nodes[n];
+                [l * (a[0][0] * x[0] + a[0][1] * x[1]), l * (a[1][0] * x[0] + a[1][1] * x[1])]
+            })
+            .collect();
+        solver.increment(&prescribed, 0.0, &newton(1e-12, 1e-3)).unwrap();
+    }
+    solver
+}
+
+#[test]
+fn fem_patch_test_constant_stress_small_and_large_strain() {
+    let mat = material(124_000.0, 0.33, 1e12, 0.0);
+    let cases = [("small", [[1e-4, 0.5e-4], [0.3e-4, -2e-4]], 1), ("large", [[0.4, 0.3], [-0.2, -0.3]], 10)];
+    for element in [Element::Q4Fbar, Element::Q4] {
+        for (name, a, steps) in cases {
+            let solver = run_patch(element, a, steps, mat);
+            let expect = hencky_stress([[1.0 + a[0][0], a[0][1]], [a[1][0], 1.0 + a[1][1]]], &mat);
+            let scale = expect.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let mut worst = 0.0f64;
+            for e in &solver.stress {
+                for gp in e {
+                    for c in 0..4 {
+                        worst = worst.max((gp[c] - expect[c]).abs() / scale);
+                    }
+                }
+            }
+            assert!(worst < 1e-10, "{element:?} {name} strain: stress deviates by {worst:.2e} (relative)");
+        }
+    }
+}
+
+/// Cantilever, plane strain, nu = 0.4999, tip shear: Timoshenko beam deflection
+/// `P L^3 / (3 E' I) + P L / (kappa G A)`, `E' = E / (1 - nu^2)`, kappa = 5/6.
+fn cantilever_tip(element: Element, ny: usize) -> f64 {
+    let (l, h, e, nu, p) = (10.0, 1.0, 1000.0, 0.4999, 1e-3);
+    let nx = 10 * ny;
+    let mesh = Mesh::rectangle([0.0, 0.0], l, h, nx, ny);
+    let constrained: Vec<usize> = mesh.sets.left.iter().flat_map(|&n| [2 * n, 2 * n + 1]).collect();
+    let right = mesh.sets.right.clone();
+    let mut m = model(mesh, material(e, nu, 1e12, 0.0), element, constrained);
+    // Uniform traction on the end: consistent nodal forces, half at the corners.
+    m.loads = right
+        .iter()
+        .enumerate()
+        .map(|(i, &n)| {
+            let w = if i == 0 || i == ny { 0.5 } else { 1.0 };
+            (2 * n + 1, -p * w / ny as f64)
+        })
+        .collect();
+    let mut solver = Solver::new(m).unwrap();
+    solver.load_factor = 1.0;
+    let nc = solver.model().constrained.len();
+    // nu = 0.4999: K/G = 5000 amplifies round-off in det F; 1e-7 is the residual floor.
+    solver.increment(&vec![0.0; nc], 0.0, &newton(1e-6, 1e-12)).unwrap();
+    -right.iter().map(|&n| solver.u[2 * n + 1]).sum::<f64>() / right.len() as f64
+}
+
+#[test]
+fn fem_locking_cantilever_fbar_converges_q4_locks() {
+    let (l, h, e, nu, p) = (10.0f64, 1.0f64, 1000.0f64, 0.4999f64, 1e-3f64);
+    let ep = e / (1.0 - nu * nu);
+    let g = e / (2.0 * (1.0 + nu));
+    let reference = p * l.powi(3) / (3.0 * ep * h.powi(3) / 12.0) + p * l / (5.0 / 6.0 * g * h);
+    let fbar: Vec<f64> = [1, 2, 4, 8].iter().map(|&ny| cantilever_tip(Element::Q4Fbar, ny)).collect();
+    // Self-convergence: successive refinements change the tip less and less...
+    let changes: Vec<f64> = fbar.windows(2).map(|w| (w[1] - w[0]).abs() / reference).collect();
+    for w in changes.windows(2) {
+        assert!(w[1] < 0.5 * w[0], "F-bar tip {fbar:?} does not converge (changes {changes:?})");
+    }
+    // ...towards the beam solution (itself about 1 % off the 2D clamp and end traction).
+    for (ny, d) in [(4, fbar[2]), (8, fbar[3])] {
+        let err = (d - reference).abs() / reference;
+        assert!(
+            err < 0.02,
+            "F-bar {}x{ny}: tip {d:.5e} vs reference {reference:.5e} ({:.2} %)",
+            10 * ny,
+            100.0 * err
+        );
+    }
+    let q4 = cantilever_tip(Element::Q4, 8);
+    assert!(q4 < 0.1 * reference, "plain Q4 should lock at nu = 0.4999: tip {q4:.3e} vs {reference:.3e}");
+}
+
+/// Plane-strain compression between frictionless platens of `nx x nx` elements of a
+/// 1 mm (one element) or 2 mm block; the bottom a rigid flat wall (block) or prescribed
+/// (one element). Returns (log strain, |tau_yy| = J |sigma_yy| at every quadrature point,
+/// eps_p, platen force per current width / J). The exponential-map yield surface lives in
+/// Kirchhoff stress; the Cauchy stress differs by J = 1 + p/K (0.2-0.5 % here).
+fn compress(
+    nx: usize,
+    with_wall: bool,
+    mat: Material,
+    steps: usize,
+    total: f64,
+) -> Vec<(f64, Vec<f64>, f64, f64)> {
+    let size = if nx == 1 { 1.0 } else { 2.0 };
+    let mesh = Mesh::rectangle([0.0, 0.0], size, size, nx, nx);
+    let top = mesh.sets.top.clone();
+    let bottom = mesh.sets.bottom.clone();
+    let mut constrained: Vec<usize> = top.iter().map(|&n| 2 * n + 1).collect();
+    constrained.push(0);
+    if !with_wall {
+        constrained.extend(bottom.iter().skip(1).map(|&n| 2 * n + 1));
+        constrained.push(1);
+    }
+    let mut m = model(mesh, mat, Element::Q4Fbar, constrained);
+    if with_wall {
+        m.obstacles.push(Box::new(FlatWall::new([0.0, 0.0], [0.0, -1.0])));
+        m.penalty = 10.0 * mat.youngs_modulus / (size / nx as f64);
+        m.gap_tolerance = 1e-9;
+    }
+    let mut solver = Solver::new(m).unwrap();
+    let nc = solver.model().constrained.len();
+    let mut out = Vec::new();
+    for s in 1..=steps {
+        let d = total * s as f64 / steps as f64;
+        let mut pres = vec![0.0; nc];
+        pres[..top.len()].fill(-d);
+        solver.increment(&pres, 0.0, &newton(1e-10, 1e-3)).unwrap();
+        let pos = solver.positions();
+        let height = pos[top[0]][1] - pos[bottom[0]][1];
+        let width = pos[*bottom.last().unwrap()][0] - pos[bottom[0]][0];
+        let top_dofs: Vec<usize> = top.iter().map(|&n| 2 * n + 1).collect();
+        let force = -solver.reaction(&top_dofs);
+        let j = width * height / (size * size);
+        let tyy: Vec<f64> = solver.stress.iter().flat_map(|e| e.iter().map(|s| -s[1] * j)).collect();
+        let eps_p = solver.eps_p()[0][0];
+        out.push(((size / height).ln(), tyy, eps_p, force * j / width));
+    }
+    out
+}
+
+#[test]
+fn fem_plane_strain_compression_plateau_and_hardening() {
+    let plateau = 2.0 / 3f64.sqrt() * 400.0;
+    for (nx, wall) in [(1, false), (4, true)] {
+        // H = 0: elastic slope E/(1 - nu^2) first, then the plateau (2/sqrt3) sigma_y0.
+        let mat = copper(0.0);
+        let hist = compress(nx, wall, mat, 40, 0.3 * if nx == 1 { 1.0 } else { 2.0 });
+        let (eps, s, _, _) = &hist[hist.len() - 1];
+        for v in s {
+            assert!(
+                (v - plateau).abs() < 2e-3 * plateau,
+                "{nx}x{nx}: plateau {v:.3} vs {plateau:.3} at eps {eps:.3}"
+            );
+        }
+        let elastic = compress(nx, wall, mat, 1, 1e-4 * if nx == 1 { 1.0 } else { 2.0 });
+        let (e0, s0, _, _) = &elastic[0];
+        let ep = mat.youngs_modulus / (1.0 - mat.poisson_ratio.powi(2));
+        assert!((s0[0] / e0 - ep).abs() < 2e-3 * ep, "elastic modulus {:.1} vs {ep:.1}", s0[0] / e0);
+        // H = 1.86 GPa: sigma = (2/sqrt3)(sigma_y0 + H eps_p); slope 4H/3 in log strain.
+        let h = 1860.0;
+        let hist = compress(nx, wall, copper(h), 40, 0.3 * if nx == 1 { 1.0 } else { 2.0 });
+        let (e1, s1, p1, _) = &hist[19];
+        let (e2, s2, p2, f2) = &hist[39];
+        for (s, p) in [(s1, p1), (s2, p2)] {
+            let expect = 2.0 / 3f64.sqrt() * (400.0 + h * p);
+            assert!((s[0] - expect).abs() < 1e-3 * expect, "{nx}x{nx}: {:.3} vs {expect:.3}", s[0]);
+        }
+        let slope = (s2[0] - s1[0]) / (e2 - e1);
+        assert!(
+            (slope - 4.0 * h / 3.0).abs() < 0.03 * 4.0 * h / 3.0,
+            "hardening slope {slope:.1} vs {:.1}",
+            4.0 * h / 3.0
+        );
+        // Equilibrium: the platen force per unit width equals the stress (1e-6; 1e-3 on the
+        // block, whose corner nodes penetrate the penalty wall less than the inner ones).
+        let tol = if wall { 1e-3 } else { 1e-6 };
+        assert!((f2 - s2[0]).abs() < tol * s2[0], "platen force {f2} vs stress {}", s2[0]);
+    }
+}
+
+#[test]
+fn fem_large_rigid_rotation_no_spurious_stress() {
+    let mat = copper(1860.0);
+    let mesh = Mesh::rectangle([0.0, 0.0], 2.0, 2.0, 2, 2);
+    let boundary = mesh.sets.boundary.clone();
+    let nodes = mesh.nodes.clone();
+    let constrained: Vec<usize> = boundary.iter().flat_map(|&n| [2 * n, 2 * n + 1]).collect();
+    let mut solver = Solver::new(model(mesh, mat, Element::Q4Fbar, constrained)).unwrap();
+    let apply = |solver: &mut Solver, f: [[f64; 2]; 2]| {
+        let pres: Vec<f64> = boundary
+            .iter()
+            .flat_map(|&n| {
+                let x = nodes[n];
+                [f[0][0] * x[0] + f[0][1] * x[1] - x[0], f[1][0] * x[0] + f[1][1] * x[1] - x[1]]
+            })
+            .collect();
+        solver.increment(&pres, 0.0, &newton(1e-10, 1.0)).unwrap();
+    };
+    // Pure rotation to 90 degrees from the stress-free state: the stress stays zero.
+    for k in 1..=18 {
+        let t = (5.0 * k as f64).to_radians();
+        apply(&mut solver, [[t.cos(), -t.sin()], [t.sin(), t.cos()]]);
+    }
+    let max0 = solver.stress.iter().flatten().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+    assert!(max0 < 1e-8 * mat.yield_stress, "rigid rotation from rest: spurious stress {max0:.2e} MPa");
+    // Back to rest, stretch 2 % (plastic), then rotate rigidly by 90 degrees in 18 steps.
+    let mut solver = Solver::new(model(
+        Mesh::rectangle([0.0, 0.0], 2.0, 2.0, 2, 2),
+        mat,
+        Element::Q4Fbar,
+        solver.model().constrained.clone(),
+    ))
+    .unwrap();
+    let stretch = [[1.02, 0.0], [0.0, 1.0]];
+    for k in 1..=4 {
+        let l = k as f64 / 4.0;
+        apply(&mut solver, [[1.0 + 0.02 * l, 0.0], [0.0, 1.0]]);
+    }
+    let s0 = solver.stress[0][0];
+    let p0 = solver.eps_p()[0][0];
+    assert!(p0 > 0.0, "the stretch should yield");
+    for k in 1..=18 {
+        let t = (5.0 * k as f64).to_radians();
+        let (c, s) = (t.cos(), t.sin());
+        let r = [[c, -s], [s, c]];
+        let f = [
+            [
+                r[0][0] * stretch[0][0] + r[0][1] * stretch[1][0],
+                r[0][0] * stretch[0][1] + r[0][1] * stretch[1][1],
+            ],
+            [
+                r[1][0] * stretch[0][0] + r[1][1] * stretch[1][0],
+                r[1][0] * stretch[0][1] + r[1][1] * stretch[1][1],
+            ],
+        ];
+        apply(&mut solver, f);
+    }
+    // After 90 degrees: sigma = R sigma0 R^T swaps xx and yy, flips xy; eps_p unchanged.
+    let expect = [s0[1], s0[0], s0[2], -s0[3]];
+    for e in &solver.stress {
+        for gp in e {
+            for c in 0..4 {
+                assert!(
+                    (gp[c] - expect[c]).abs() < 1e-8 * mat.yield_stress,
+                    "rotated stress {gp:?} vs {expect:?}"
+                );
+            }
+        }
+    }
+    for e in solver.eps_p() {
+        for p in e {
+            assert!((p - p0).abs() < 1e-12, "rigid rotation changed eps_p: {p} vs {p0}");
+        }
+    }
+}
+
+/// Block (bottom cut along an incline of `alpha`) in the corner between the incline and a
+/// vertical wall, pressed down by its top face (free to slide sideways).
+fn wedge_block(alpha: f64, press: f64, steps: usize) -> (Solver, Vec<IncrementReport>, Vec<usize>) {
+    let (w, h, n) = (4.0, 4.0, 8);
+    let mut mesh = Mesh::rectangle([0.0, 0.0], w, h, n, n);
+    for p in mesh.nodes.iter_mut() {
+        p[1] += p[0] * alpha.tan() * (1.0 - p[1] / h);
+    }
+    let top = mesh.sets.top.clone();
+    let top_dofs: Vec<usize> = top.iter().map(|&t| 2 * t + 1).collect();
+    let mut m = model(mesh, copper(1860.0), Element::Q4Fbar, top_dofs.clone());
+    m.obstacles.push(Box::new(FlatWall::new([0.0, 0.0], [alpha.sin(), -alpha.cos()])));
+    m.obstacles.push(Box::new(FlatWall::new([0.0, 0.0], [-1.0, 0.0])));
+    m.penalty = 10.0 * 124_000.0 / (w / n as f64);
+    m.gap_tolerance = 1e-9;
+    let mut solver = Solver::new(m).unwrap();
+    let mut reports = Vec::new();
+    for s in 1..=steps {
+        let d = press * s as f64 / steps as f64;
+        reports.push(solver.increment(&vec![-d; top.len()], 0.0, &newton(1e-11, 1e-3)).unwrap());
+    }
+    (solver, reports, top_dofs)
+}
+
+#[test]
+fn fem_contact_inclined_wall_equilibrium_and_penetration() {
+    let alpha = 20f64.to_radians();
+    let (solver, reports, top_dofs) = wedge_block(alpha, 0.2, 8);
+    let p = -solver.reaction(&top_dofs);
+    assert!(solver.plastic_work > 0.0 && p > 0.0, "the block should be pressed past yield");
+    let [incline, wall] = [solver.contact_force[0], solver.contact_force[1]];
+    // Frictionless equilibrium: incline force N1 (-sin a, cos a), wall force (N2, 0),
+    // N1 cos a = P, N2 = N1 sin a.
+    let n1 = p / alpha.cos();
+    assert!(
+        (incline[0] + n1 * alpha.sin()).abs() < 1e-6 * n1,
+        "incline x: {} vs {}",
+        incline[0],
+        -n1 * alpha.sin()
+    );
+    assert!(
+        (incline[1] - n1 * alpha.cos()).abs() < 1e-6 * n1,
+        "incline y: {} vs {}",
+        incline[1],
+        n1 * alpha.cos()
+    );
+    assert!(
+        (wall[0] - p * alpha.tan()).abs() < 1e-6 * n1 && wall[1].abs() < 1e-9 * n1,
+        "wall force {wall:?}"
+    );
+    // Penetration: the penalty k = 10 E/h gives d ~ p h / (10 E), about 4e-4 h at yield.
+    let h = 0.5;
+    let pen = reports.last().unwrap().max_penetration;
+    assert!(pen > 0.0 && pen < 1e-3 * h, "penetration {pen:.3e} mm, tolerance {:.3e} mm", 1e-3 * h);
+}
+
+#[test]
+fn fem_newton_converges_quadratically_with_plasticity_and_contact() {
+    let (_, reports, _) = wedge_block(20f64.to_radians(), 0.2, 8);
+    let mut rates = Vec::new();
+    for rep in &reports {
+        assert!(rep.plastic_work > 0.0 && rep.active_contacts > 0, "plasticity and contact must be active");
+        let r = &rep.residuals;
+        // Pairs in the asymptotic range, above the round-off floor (about 1e-12 here).
+        for k in 0..r.len().saturating_sub(1) {
+            if r[k] < 1e-2 && r[k + 1] > 1e-11 {
+                rates.push(r[k + 1].ln() / r[k].ln());
+            }
+        }
+    }
+    for rep in &reports {
+        eprintln!("{:?}", rep.residuals);
+    }
+    assert!(!rates.is_empty(), "no iterates in the asymptotic range");
+    let mean = rates.iter().sum::<f64>() / rates.len() as f64;
+    let min = rates.iter().cloned().fold(f64::INFINITY, f64::min);
+    assert!(
+        (1.7..=2.6).contains(&mean) && min > 1.4,
+        "log r_k+1 / log r_k: mean {mean:.2}, min {min:.2}, all {rates:.2?}"
+    );
+}
+
+fn finite_frames(r: &ecap_scene::RunResult) -> bool {
+    r.frames.iter().all(|f| {
+        let p = &f.points;
+        p.position.iter().chain(&p.velocity).all(|v| v[0].is_finite() && v[1].is_finite())
+            && p.eps_p.iter().chain(&p.volume).all(|v| v.is_finite())
+            && p.stress.iter().all(|s| s.iter().all(|v| v.is_finite()))
+    }) && r.history.iter().all(|h| h.force_n_per_mm.is_finite() && h.plastic_work.is_finite())
+}
+
+#[test]
+fn fem_ecap_psi45_coarse_full_stroke() {
+    let case = resolve_case("fagan2012-psi45").unwrap();
+    let settings = case.fem_settings(ResolutionName::Coarse);
+    assert_eq!(settings.element_mm, 0.625);
+    let r = ecap_fem::run(&case.scene, &settings, "fagan2012-psi45", &Quiet).unwrap();
+    assert_eq!(r.status, Status::Completed, "{}", r.reason);
+    assert!((r.stroke_reached_mm - case.scene.stroke).abs() < 1e-9);
+    assert_eq!(r.frames.len(), case.scene.frames.len());
+    assert!(finite_frames(&r));
+    // Energy: piston work = plastic work + stored elastic energy (a few % at most).
+    let last = r.history.last().unwrap();
+    assert!((last.external_work - last.plastic_work).abs() < 0.03 * last.external_work, "{last:?}");
+    // Mean force over the second half vs the Iwahashi work estimate sigma_y0 eps W:
+    // eps = (2 cot(phi/2 + psi/2) + psi csc(phi/2 + psi/2)) / sqrt3 = 0.969, 4.85 kN/mm.
+    let half: f64 = (45f64 + 22.5).to_radians();
+    let eps = (2.0 / half.tan() + 45f64.to_radians() / half.sin()) / 3f64.sqrt();
+    let estimate = 400.0 * eps * 12.5;
+    let mean = r.summary().mean_force_n_per_mm.unwrap();
+    assert!((0.8..=1.02).contains(&(mean / estimate)), "mean force {mean:.0} N/mm vs estimate {estimate:.0}");
+    // No node left the die beyond the penetration tolerance.
+    let f = r.final_frame().unwrap();
+    let tol = settings.max_penetration_ratio * settings.element_mm;
+    assert!(f.points.position.iter().all(|p| case.scene.die.distance(*p) < tol));
+}
+
+#[test]
+fn fem_ecap_psi0_sharp_corner_completes_or_fails_cleanly() {
+    let case = resolve_case("fagan2012-psi0").unwrap();
+    let mut settings = case.fem_settings(ResolutionName::Coarse);
+    settings.element_mm = 1.25;
+    let r = ecap_fem::run(&case.scene, &settings, "fagan2012-psi0", &Quiet).unwrap();
+    assert!(finite_frames(&r), "non-finite values in the result");
+    assert!(!r.frames.is_empty());
+    match r.status {
+        Status::Completed => assert!((r.stroke_reached_mm - case.scene.stroke).abs() < 1e-9),
+        Status::Failed => {
+            assert!(!r.reason.is_empty());
+            let last = r.frames.last().unwrap();
+            assert!((last.stroke_mm - r.stroke_reached_mm).abs() < 1e-12);
+        }
+        Status::NotImplemented => panic!("FEM not implemented"),
+    }
+}

@@ -1,0 +1,79 @@
+//! Times assembly and the sparse LU of the ECAP tangent (release):
+//! `cargo run --release -p ecap-fem --example fem_linear -- H`.
+
+use ecap_fem::{Mesh, Model, Solver};
+use ecap_scene::resolve_case;
+use faer::sparse::linalg::lu::{LuSymbolicParams, factorize_symbolic_lu};
+use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
+use std::time::Instant;
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let h: f64 = std::env::args().nth(1).map_or(Ok(0.5), |s| s.parse())?;
+    let case = resolve_case("fagan2012-psi45")?;
+    let sc = &case.scene;
+    let mesh = Mesh::billet(sc.billet_origin, sc.billet_width, sc.billet_length, h);
+    let constrained = mesh.sets.top.iter().map(|&n| 2 * n + 1).collect();
+    let model = Model {
+        mesh,
+        material: sc.material,
+        element: ecap_scene::Element::Q4Fbar,
+        constrained,
+        obstacles: vec![Box::new(sc.die.clone())],
+        penalty: 10.0 * sc.material.youngs_modulus / h,
+        gap_tolerance: 1e-6 * h,
+        loads: Vec::new(),
+    };
+    let mut solver = Solver::new(model)?;
+    let n = solver.free_dofs();
+    let reps = 20;
+    let t = Instant::now();
+    for _ in 0..reps {
+        solver.assemble_tangent()?;
+    }
+    println!("h {h}: {n} free dofs, assembly {:.3} ms", 1e3 * t.elapsed().as_secs_f64() / reps as f64);
+    let lin = solver.assemble_tangent()?;
+    println!("nnz {}", lin.nnz());
+    let a = lin.matrix();
+    let t = Instant::now();
+    let sym = SymbolicLu::try_new(a.symbolic())?;
+    println!("symbolic LU {:.3} ms", 1e3 * t.elapsed().as_secs_f64());
+    let t = Instant::now();
+    for _ in 0..reps {
+        let _ = Lu::try_new_with_symbolic(sym.clone(), a)?;
+    }
+    println!("numeric LU (default) {:.3} ms", 1e3 * t.elapsed().as_secs_f64() / reps as f64);
+    for (name, thr) in [
+        ("supernodal", faer::sparse::linalg::SupernodalThreshold::FORCE_SUPERNODAL),
+        ("simplicial", faer::sparse::linalg::SupernodalThreshold::FORCE_SIMPLICIAL),
+    ] {
+        let params = LuSymbolicParams { supernodal_flop_ratio_threshold: thr, ..Default::default() };
+        let s = factorize_symbolic_lu(a.symbolic(), params)?;
+        let mut num = faer::sparse::linalg::lu::NumericLu::new();
+        let par = faer::get_global_parallelism();
+        let mut mem =
+            faer::dyn_stack::MemBuffer::new(s.factorize_numeric_lu_scratch::<f64>(par, Default::default()));
+        let t = Instant::now();
+        for _ in 0..reps {
+            s.factorize_numeric_lu(
+                &mut num,
+                a,
+                par,
+                faer::dyn_stack::MemStack::new(&mut mem),
+                Default::default(),
+            )?;
+        }
+        println!("numeric LU {name} {:.3} ms", 1e3 * t.elapsed().as_secs_f64() / reps as f64);
+        let t = Instant::now();
+        for _ in 0..reps {
+            s.factorize_numeric_lu(
+                &mut num,
+                a,
+                faer::Par::Seq,
+                faer::dyn_stack::MemStack::new(&mut mem),
+                Default::default(),
+            )?;
+        }
+        println!("numeric LU {name} sequential {:.3} ms", 1e3 * t.elapsed().as_secs_f64() / reps as f64);
+    }
+    Ok(())
+}

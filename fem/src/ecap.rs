@@ -1,0 +1,211 @@
+//! The ECAP run: the billet mesh in the die, the piston as prescribed vertical displacement
+//! of the top nodes (free to slide sideways), adaptive piston increments, and the common
+//! result (SPEC §3, §4).
+
+use crate::FemError;
+use crate::contact::Obstacle;
+use crate::mesh::Mesh;
+use crate::model::{Model, NewtonSettings, Solver};
+use ecap_scene::timers::{peak_memory_bytes, stage};
+use ecap_scene::{
+    Cost, Discretisation, FemSettings, Frame, HistorySample, Method, Points, Progress, RunResult, Scene,
+    Status, Surfaces,
+};
+use std::time::Instant;
+
+/// Growth factor of the increment after a fast (<= 4 iterations) convergence.
+const GROWTH: f64 = 1.5;
+
+fn validate(settings: &FemSettings, scene: &Scene) -> Result<(), FemError> {
+    let h = settings.element_mm;
+    if !(h > 0.0 && h.is_finite()) {
+        return Err(FemError::Settings(format!("element size {h} mm must be positive")));
+    }
+    if h > scene.billet_width {
+        return Err(FemError::Settings(format!("element size {h} mm exceeds the billet width")));
+    }
+    let positive = [
+        ("increment_ratio", settings.increment_ratio),
+        ("newton_tolerance", settings.newton_tolerance),
+        ("penalty", settings.penalty),
+        ("max_penetration_ratio", settings.max_penetration_ratio),
+    ];
+    for (name, v) in positive {
+        if !(v > 0.0 && v.is_finite()) {
+            return Err(FemError::Settings(format!("{name} = {v} must be positive")));
+        }
+    }
+    if settings.max_newton_iterations == 0 {
+        return Err(FemError::Settings("max_newton_iterations must be at least 1".into()));
+    }
+    Ok(())
+}
+
+/// Runs the ECAP scene; see [`crate::run`].
+pub fn run(
+    scene: &Scene,
+    settings: &FemSettings,
+    case: &str,
+    progress: &dyn Progress,
+) -> Result<RunResult, FemError> {
+    validate(settings, scene)?;
+    let wall = Instant::now();
+    let h = settings.element_mm;
+    let mesh = Mesh::billet(scene.billet_origin, scene.billet_width, scene.billet_length, h);
+    let top = mesh.sets.top.clone();
+    let cells: Vec<[u32; 4]> = mesh.cells.iter().map(|c| c.map(|n| n as u32)).collect();
+    let surfaces = Surfaces {
+        leading_face: mesh.sets.bottom.iter().map(|&n| n as u32).collect(),
+        boundary: mesh.sets.boundary.iter().map(|&n| n as u32).collect(),
+    };
+    let n_elem = mesh.cells.len();
+    let n_nodes = mesh.nodes.len();
+    let constrained: Vec<usize> = top.iter().map(|&n| 2 * n + 1).collect();
+    let die: Box<dyn Obstacle> = Box::new(scene.die.clone());
+    let model = Model {
+        mesh,
+        material: scene.material,
+        element: settings.element,
+        constrained: constrained.clone(),
+        obstacles: vec![die],
+        penalty: settings.penalty * scene.material.youngs_modulus / h,
+        gap_tolerance: 1e-6 * h,
+        loads: Vec::new(),
+    };
+    let mut solver = Solver::new(model)?;
+    let ctl = NewtonSettings {
+        tolerance: settings.newton_tolerance,
+        max_iterations: settings.max_newton_iterations,
+        line_search: true,
+        force_floor: 1e-6 * scene.material.yield_stress * scene.billet_width,
+    };
+    let stroke = scene.stroke;
+    let max_step = settings.increment_ratio * h;
+    let frame_strokes: Vec<f64> = scene.frames.iter().map(|f| f * stroke).collect();
+    let mut frames = Vec::new();
+    let mut history = vec![HistorySample::default()];
+    let mut next_frame = 0;
+    let mut s = 0.0;
+    let mut step = max_step;
+    let mut last_step = 0.0;
+    let mut last_dt = 1.0;
+    let mut cutbacks = 0;
+    let mut increments = 0u64;
+    let mut failure: Option<String> = None;
+    let tol_s = 1e-9 * stroke;
+    while s < stroke - tol_s {
+        let target = (s + step).min(frame_strokes.get(next_frame).copied().unwrap_or(stroke)).min(stroke);
+        let ds = target - s;
+        let prescribed = vec![-target; constrained.len()];
+        let predictor = if last_step > 0.0 { ds / last_step } else { 0.0 };
+        let outcome = solver.increment(&prescribed, predictor, &ctl);
+        let outcome = match outcome {
+            Ok(rep) if rep.max_penetration > settings.max_penetration_ratio * h => Err(format!(
+                "penetration {:.4} mm beyond {:.4} mm",
+                rep.max_penetration,
+                settings.max_penetration_ratio * h
+            )),
+            Ok(rep) => Ok(rep),
+            Err(e) => Err(e.to_string()),
+        };
+        match outcome {
+            Ok(rep) => {
+                increments += 1;
+                let force = -solver.reaction(&constrained);
+                let prev = *history.last().unwrap_or(&HistorySample::default());
+                history.push(HistorySample {
+                    stroke_mm: target,
+                    force_n_per_mm: force,
+                    kinetic: 0.0,
+                    plastic_work: solver.plastic_work,
+                    external_work: prev.external_work + 0.5 * (prev.force_n_per_mm + force) * ds,
+                });
+                last_dt = (scene.time_at_travel(target) - scene.time_at_travel(s)).max(f64::MIN_POSITIVE);
+                s = target;
+                last_step = ds;
+                cutbacks = 0;
+                if rep.iterations <= 4 {
+                    step = (step * GROWTH).min(max_step);
+                }
+                if next_frame < frame_strokes.len() && (s - frame_strokes[next_frame]).abs() <= tol_s {
+                    let t = Instant::now();
+                    frames.push(frame(&solver, s, stroke, last_dt));
+                    solver.timers.add(stage::STRESS, t.elapsed().as_secs_f64());
+                    next_frame += 1;
+                }
+                progress.update(
+                    s,
+                    stroke,
+                    &format!(
+                        "F {force:.0} N/mm, {} Newton iterations, {} contacts",
+                        rep.iterations, rep.active_contacts
+                    ),
+                );
+            }
+            Err(reason) => {
+                if cutbacks < settings.max_cutbacks {
+                    cutbacks += 1;
+                    step *= 0.5;
+                    continue;
+                }
+                failure = Some(format!(
+                    "at stroke {s:.4} mm (increment {ds:.3e} mm after {cutbacks} cut-backs): {reason}"
+                ));
+                break;
+            }
+        }
+    }
+    let status = if failure.is_some() { Status::Failed } else { Status::Completed };
+    if failure.is_some() {
+        let t = Instant::now();
+        frames.push(frame(&solver, s, stroke, last_dt));
+        solver.timers.add(stage::STRESS, t.elapsed().as_secs_f64());
+    }
+    let cost = Cost {
+        wall_s: wall.elapsed().as_secs_f64(),
+        steps: increments,
+        iterations: solver.iterations,
+        points: n_elem as u64,
+        dofs: 2 * n_nodes as u64,
+        peak_memory_bytes: peak_memory_bytes(),
+        threads: rayon::current_num_threads(),
+        stages: solver.timers.clone(),
+    };
+    Ok(RunResult {
+        method: Method::Fem,
+        case: case.to_string(),
+        resolution_mm: h,
+        status,
+        reason: failure.unwrap_or_default(),
+        stroke_mm: stroke,
+        stroke_reached_mm: s,
+        discretisation: Discretisation::Mesh { element_mm: h, cells },
+        surfaces,
+        frames,
+        history,
+        cost,
+    })
+}
+
+/// The converged state as a frame: nodes with extrapolated plastic strain and stress.
+pub fn frame(solver: &Solver, stroke_mm: f64, total: f64, dt: f64) -> Frame {
+    let eps = solver.nodal_average(&solver.eps_p());
+    let mut comps: Vec<Vec<f64>> = Vec::with_capacity(4);
+    for c in 0..4 {
+        let v: Vec<[f64; 4]> = solver.stress.iter().map(|s| [s[0][c], s[1][c], s[2][c], s[3][c]]).collect();
+        comps.push(solver.nodal_average(&v));
+    }
+    let reference = solver.model().mesh.nodes.clone();
+    let n = reference.len();
+    let points = Points {
+        position: solver.positions(),
+        velocity: (0..n)
+            .map(|i| [solver.last_increment[2 * i] / dt, solver.last_increment[2 * i + 1] / dt])
+            .collect(),
+        eps_p: eps.iter().map(|e| e.max(0.0)).collect(),
+        stress: (0..n).map(|i| [comps[0][i], comps[1][i], comps[2][i], comps[3][i]]).collect(),
+        volume: solver.nodal_area.clone(),
+        reference,
+    };
+    Frame { stroke_mm, stroke_fraction: if total > 0.0 { stroke_mm / total } else { 0.0 }, points }
+}

@@ -1,0 +1,556 @@
+//! A general plane-strain boundary-value problem (mesh, material, prescribed dofs, rigid
+//! obstacles) and its implicit Newton–Raphson solver on load increments.
+//!
+//! Equilibrium `r(u) = f_int(u) + f_contact(u) = 0` on the free dofs, prescribed
+//! displacements on the constrained ones (eliminated from the system). Each increment
+//! iterates `K du = -r` with the consistent tangent until `|r| <= tol * max(|f_int|, floor)`,
+//! backtracking the step when the residual grows. An increment that fails leaves the
+//! converged state untouched, so the caller can cut back.
+
+use crate::contact::{Obstacle, penalty};
+use crate::exponential_map::{Constants, PointState};
+use crate::linear::LinearSystem;
+use crate::mesh::Mesh;
+use crate::q4_fbar::{ElementOut, element};
+use ecap_scene::timers::stage;
+use ecap_scene::{Element, Material, StageTimers};
+use rayon::prelude::*;
+
+const NONE: usize = usize::MAX;
+
+/// The problem: mesh, material, element, prescribed dofs and rigid obstacles.
+pub struct Model {
+    /// The mesh (reference configuration).
+    pub mesh: Mesh,
+    /// The material.
+    pub material: Material,
+    /// Element formulation.
+    pub element: Element,
+    /// Dofs `2 node + dir` with prescribed displacement.
+    pub constrained: Vec<usize>,
+    /// Rigid obstacles for frictionless penalty contact.
+    pub obstacles: Vec<Box<dyn Obstacle>>,
+    /// Penalty stiffness, N/mm per mm of penetration (per unit thickness).
+    pub penalty: f64,
+    /// Nodes within this distance (mm) of an obstacle are active at zero force.
+    pub gap_tolerance: f64,
+    /// Dead nodal loads `(dof, force in N/mm)` at load factor 1 (see `Solver::load_factor`).
+    pub loads: Vec<(usize, f64)>,
+}
+
+/// Newton controls.
+#[derive(Clone, Copy, Debug)]
+pub struct NewtonSettings {
+    /// Relative residual tolerance.
+    pub tolerance: f64,
+    /// Iterations before giving up on the increment.
+    pub max_iterations: usize,
+    /// Backtracking line search when the full step increases the residual.
+    pub line_search: bool,
+    /// Force scale (N/mm) below which the residual is measured absolutely.
+    pub force_floor: f64,
+}
+
+/// Why an increment did not converge.
+#[derive(Clone, Debug, PartialEq)]
+pub enum IncrementError {
+    /// det F <= 0 at a quadrature point (or the element centre for F-bar).
+    Inverted {
+        /// The element.
+        element: usize,
+        /// The offending determinant.
+        det: f64,
+    },
+    /// Residual not finite or growing without bound.
+    Diverged(f64),
+    /// Iteration limit with the given relative residual.
+    NotConverged(f64),
+    /// The linear solve failed.
+    Linear(String),
+}
+
+impl std::fmt::Display for IncrementError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            IncrementError::Inverted { element, det } => {
+                write!(f, "element {element} inverted (det F = {det:.3e})")
+            }
+            IncrementError::Diverged(r) => write!(f, "Newton diverged (relative residual {r:.3e})"),
+            IncrementError::NotConverged(r) => {
+                write!(f, "Newton did not converge (relative residual {r:.3e})")
+            }
+            IncrementError::Linear(m) => write!(f, "linear solve failed: {m}"),
+        }
+    }
+}
+
+impl std::error::Error for IncrementError {}
+
+/// What a converged increment reports.
+#[derive(Clone, Debug)]
+pub struct IncrementReport {
+    /// Newton iterations (linear solves).
+    pub iterations: usize,
+    /// Relative residual norm at each iterate, the last one converged.
+    pub residuals: Vec<f64>,
+    /// Largest penetration of a node into an obstacle, mm.
+    pub max_penetration: f64,
+    /// Plastic work of the increment, N mm / mm.
+    pub plastic_work: f64,
+    /// Nodes in contact.
+    pub active_contacts: usize,
+}
+
+struct Evaluation {
+    residual: Vec<f64>,
+    internal_norm: f64,
+    outs: Vec<ElementOut>,
+    max_penetration: f64,
+    active: usize,
+    contact: Vec<[f64; 2]>,
+}
+
+/// The solver: owns the model, the converged state and the linear system.
+pub struct Solver {
+    model: Model,
+    consts: Constants,
+    eq: Vec<usize>,
+    n_free: usize,
+    linear: LinearSystem,
+    elem_pos: Vec<usize>,
+    node_pos: Vec<[usize; 4]>,
+    /// Converged nodal displacements `[2 node + dir]`, mm.
+    pub u: Vec<f64>,
+    /// Displacement of the last converged increment, mm.
+    pub last_increment: Vec<f64>,
+    states: Vec<[PointState; 4]>,
+    /// Cauchy stress `[xx, yy, zz, xy]` at the quadrature points of each element.
+    pub stress: Vec<[[f64; 4]; 4]>,
+    /// Converged internal plus contact force per dof (the reactions at constrained dofs).
+    pub force: Vec<f64>,
+    /// Current nodal area shares, mm².
+    pub nodal_area: Vec<f64>,
+    /// Accumulated plastic work, N mm / mm.
+    pub plastic_work: f64,
+    /// Wall time per stage.
+    pub timers: StageTimers,
+    /// Newton iterations so far.
+    pub iterations: u64,
+    /// Factor on `model.loads` applied in the next increment.
+    pub load_factor: f64,
+    /// Converged resultant force of each obstacle on the body, N/mm.
+    pub contact_force: Vec<[f64; 2]>,
+}
+
+fn norm(v: impl Iterator<Item = f64>) -> f64 {
+    v.map(|x| x * x).sum::<f64>().sqrt()
+}
+
+impl Solver {
+    /// Numbers the free dofs, builds the sparse pattern and its symbolic LU.
+    pub fn new(model: Model) -> Result<Solver, crate::FemError> {
+        let nn = model.mesh.nodes.len();
+        let ndof = 2 * nn;
+        let mut eq = vec![0usize; ndof];
+        for &d in &model.constrained {
+            if d >= ndof {
+                return Err(crate::FemError::Settings(format!("constrained dof {d} out of range")));
+            }
+            eq[d] = NONE;
+        }
+        let mut n_free = 0;
+        for e in eq.iter_mut() {
+            if *e != NONE {
+                *e = n_free;
+                n_free += 1;
+            }
+        }
+        if n_free == 0 {
+            return Err(crate::FemError::Settings("no free degrees of freedom".into()));
+        }
+        let mut pairs = Vec::with_capacity(model.mesh.cells.len() * 64);
+        for c in &model.mesh.cells {
+            if c.iter().any(|&n| n >= nn) {
+                return Err(crate::FemError::Settings("cell refers to a missing node".into()));
+            }
+            for a in 0..8 {
+                for b in 0..8 {
+                    let (r, s) = (eq[2 * c[a / 2] + a % 2], eq[2 * c[b / 2] + b % 2]);
+                    if r != NONE && s != NONE {
+                        pairs.push((r, s));
+                    }
+                }
+            }
+        }
+        for n in 0..nn {
+            for a in 0..2 {
+                let r = eq[2 * n + a];
+                if r != NONE {
+                    pairs.push((r, r));
+                }
+            }
+        }
+        let linear = LinearSystem::new(n_free, &pairs).map_err(|e| crate::FemError::Settings(e.0))?;
+        let mut elem_pos = vec![NONE; model.mesh.cells.len() * 64];
+        for (e, c) in model.mesh.cells.iter().enumerate() {
+            for a in 0..8 {
+                for b in 0..8 {
+                    let (r, s) = (eq[2 * c[a / 2] + a % 2], eq[2 * c[b / 2] + b % 2]);
+                    if r != NONE && s != NONE {
+                        elem_pos[e * 64 + a * 8 + b] = linear.position(r, s).unwrap_or(NONE);
+                    }
+                }
+            }
+        }
+        let node_pos = (0..nn)
+            .map(|n| {
+                let mut p = [NONE; 4];
+                for i in 0..2 {
+                    for j in 0..2 {
+                        let (r, s) = (eq[2 * n + i], eq[2 * n + j]);
+                        if r != NONE && s != NONE {
+                            p[2 * i + j] = linear.position(r, s).unwrap_or(NONE);
+                        }
+                    }
+                }
+                p
+            })
+            .collect();
+        let ne = model.mesh.cells.len();
+        let consts = Constants::from(&model.material);
+        Ok(Solver {
+            consts,
+            eq,
+            n_free,
+            linear,
+            elem_pos,
+            node_pos,
+            u: vec![0.0; ndof],
+            last_increment: vec![0.0; ndof],
+            states: vec![[PointState::default(); 4]; ne],
+            stress: vec![[[0.0; 4]; 4]; ne],
+            force: vec![0.0; ndof],
+            nodal_area: vec![0.0; nn],
+            plastic_work: 0.0,
+            timers: StageTimers::default(),
+            iterations: 0,
+            load_factor: 0.0,
+            contact_force: vec![[0.0; 2]; model.obstacles.len()],
+            model,
+        })
+    }
+
+    /// The model.
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    /// Number of free dofs.
+    pub fn free_dofs(&self) -> usize {
+        self.n_free
+    }
+
+    /// Current node positions, mm.
+    pub fn positions(&self) -> Vec<[f64; 2]> {
+        self.model
+            .mesh
+            .nodes
+            .iter()
+            .enumerate()
+            .map(|(n, x)| [x[0] + self.u[2 * n], x[1] + self.u[2 * n + 1]])
+            .collect()
+    }
+
+    /// Equivalent plastic strain at the quadrature points of each element.
+    pub fn eps_p(&self) -> Vec<[f64; 4]> {
+        self.states.iter().map(|s| [s[0].eps_p, s[1].eps_p, s[2].eps_p, s[3].eps_p]).collect()
+    }
+
+    /// Sum of the converged reactions (internal + contact force) over `dofs`, N/mm.
+    pub fn reaction(&self, dofs: &[usize]) -> f64 {
+        dofs.iter().map(|&d| self.force[d]).sum()
+    }
+
+    fn evaluate(&mut self, u: &[f64], tangent: bool) -> Result<Evaluation, IncrementError> {
+        let mesh = &self.model.mesh;
+        let kind = self.model.element;
+        let consts = self.consts;
+        let states = &self.states;
+        let t0 = std::time::Instant::now();
+        let outs: Vec<Option<ElementOut>> = mesh
+            .cells
+            .par_iter()
+            .enumerate()
+            .map(|(e, c)| {
+                let xref = [mesh.nodes[c[0]], mesh.nodes[c[1]], mesh.nodes[c[2]], mesh.nodes[c[3]]];
+                let disp = c.map(|n| [u[2 * n], u[2 * n + 1]]);
+                element(kind, &consts, &xref, &disp, &states[e], tangent)
+            })
+            .collect();
+        let mut residual = vec![0.0; u.len()];
+        if tangent {
+            self.linear.values_mut().fill(0.0);
+        }
+        let mut elems = Vec::with_capacity(outs.len());
+        for (e, out) in outs.into_iter().enumerate() {
+            let Some(out) = out else {
+                return Err(IncrementError::Inverted { element: e, det: 0.0 });
+            };
+            if out.min_det.is_nan() || out.min_det <= 0.0 {
+                return Err(IncrementError::Inverted { element: e, det: out.min_det });
+            }
+            let c = mesh.cells[e];
+            for a in 0..8 {
+                residual[2 * c[a / 2] + a % 2] += out.force[a];
+            }
+            if tangent {
+                let vals = self.linear.values_mut();
+                let pos = &self.elem_pos[e * 64..e * 64 + 64];
+                for a in 0..8 {
+                    for b in 0..8 {
+                        let p = pos[a * 8 + b];
+                        if p != NONE {
+                            vals[p] += out.stiffness[a][b];
+                        }
+                    }
+                }
+            }
+            elems.push(out);
+        }
+        let internal_norm = norm(residual.iter().copied());
+        self.timers.add(stage::ASSEMBLY, t0.elapsed().as_secs_f64());
+        let t1 = std::time::Instant::now();
+        let mut max_penetration = 0.0f64;
+        let mut active = 0;
+        let mut contact = vec![[0.0; 2]; self.model.obstacles.len()];
+        for &(d, f) in &self.model.loads {
+            residual[d] -= self.load_factor * f;
+        }
+        for n in 0..mesh.nodes.len() {
+            let x = [mesh.nodes[n][0] + u[2 * n], mesh.nodes[n][1] + u[2 * n + 1]];
+            for (o, ob) in self.model.obstacles.iter().enumerate() {
+                if let Some((d, f, t)) = penalty(ob.as_ref(), x, self.model.penalty, self.model.gap_tolerance)
+                {
+                    active += 1;
+                    contact[o][0] -= f[0];
+                    contact[o][1] -= f[1];
+                    max_penetration = max_penetration.max(d);
+                    residual[2 * n] += f[0];
+                    residual[2 * n + 1] += f[1];
+                    if tangent {
+                        let vals = self.linear.values_mut();
+                        for (k, &p) in self.node_pos[n].iter().enumerate() {
+                            if p != NONE {
+                                vals[p] += t[k / 2][k % 2];
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        self.timers.add(stage::CONTACT, t1.elapsed().as_secs_f64());
+        Ok(Evaluation { residual, internal_norm, outs: elems, max_penetration, active, contact })
+    }
+
+    /// Assembles the tangent at the converged state (for benchmarks), returning the
+    /// linear system.
+    pub fn assemble_tangent(&mut self) -> Result<&mut LinearSystem, IncrementError> {
+        let u = self.u.clone();
+        self.evaluate(&u, true)?;
+        Ok(&mut self.linear)
+    }
+
+    fn free_norm(&self, r: &[f64]) -> f64 {
+        norm(r.iter().zip(&self.eq).filter(|(_, e)| **e != NONE).map(|(v, _)| *v))
+    }
+
+    /// One load increment to the prescribed displacements `prescribed` (same order as
+    /// `model.constrained`). `predictor` scales the last increment's displacement as the
+    /// starting guess of the free dofs (0: start from the converged state).
+    pub fn increment(
+        &mut self,
+        prescribed: &[f64],
+        predictor: f64,
+        ctl: &NewtonSettings,
+    ) -> Result<IncrementReport, IncrementError> {
+        // Start: the converged state, extrapolated along the last increment when asked.
+        let mut u = self.u.clone();
+        if predictor > 0.0 {
+            for (v, du) in u.iter_mut().zip(&self.last_increment) {
+                *v += predictor * du;
+            }
+        }
+        let mut ev = match self.evaluate(&u, true) {
+            Ok(ev) => ev,
+            Err(_) if predictor > 0.0 => {
+                u.copy_from_slice(&self.u);
+                self.evaluate(&u, true)?
+            }
+            Err(e) => return Err(e),
+        };
+        // Linearised Dirichlet predictor: K_ff du_f = -r_f - K_fc du_c at the start point,
+        // so the prescribed jump spreads through the body with the start tangent.
+        let mut jump = vec![0.0; u.len()];
+        for (k, &d) in self.model.constrained.iter().enumerate() {
+            jump[d] = prescribed.get(k).copied().unwrap_or(self.u[d]) - u[d];
+        }
+        let mut rhs = vec![0.0; self.n_free];
+        for (d, &e) in self.eq.iter().enumerate() {
+            if e != NONE {
+                rhs[e] = -ev.residual[d];
+            }
+        }
+        for (el, c) in self.model.mesh.cells.iter().enumerate() {
+            let k = &ev.outs[el].stiffness;
+            for b in 0..8 {
+                let jb = jump[2 * c[b / 2] + b % 2];
+                if jb != 0.0 {
+                    for a in 0..8 {
+                        let e = self.eq[2 * c[a / 2] + a % 2];
+                        if e != NONE {
+                            rhs[e] -= k[a][b] * jb;
+                        }
+                    }
+                }
+            }
+        }
+        self.solve_into(&mut rhs)?;
+        let mut start = u.clone();
+        for (d, &e) in self.eq.iter().enumerate() {
+            start[d] += if e != NONE { rhs[e] } else { jump[d] };
+        }
+        ev = match self.evaluate(&start, true) {
+            Ok(tev) => {
+                u = start;
+                tev
+            }
+            Err(_) => {
+                // Fall back to the plain start: prescribed values, free dofs unchanged.
+                for d in 0..u.len() {
+                    u[d] += jump[d];
+                }
+                self.evaluate(&u, true)?
+            }
+        };
+        let mut residuals = Vec::new();
+        for it in 0..=ctl.max_iterations {
+            let rn = self.free_norm(&ev.residual);
+            let scale = ev.internal_norm.max(ctl.force_floor);
+            let rel = rn / scale;
+            residuals.push(rel);
+            if !rel.is_finite() || rel > 1e8 {
+                return Err(IncrementError::Diverged(rel));
+            }
+            if rel <= ctl.tolerance {
+                return Ok(self.commit(u, ev, it + 1, residuals));
+            }
+            if it == ctl.max_iterations {
+                return Err(IncrementError::NotConverged(rel));
+            }
+            // Solve K du = -r on the free dofs.
+            for (d, &e) in self.eq.iter().enumerate() {
+                if e != NONE {
+                    rhs[e] = -ev.residual[d];
+                }
+            }
+            self.solve_into(&mut rhs)?;
+            // Line search: halve the step while the residual grows (at most 3 times).
+            let mut alpha = 1.0;
+            let mut best: Option<(f64, Vec<f64>, Evaluation)> = None;
+            let mut last_err = None;
+            for _ in 0..if ctl.line_search { 4 } else { 1 } {
+                let mut trial = u.clone();
+                for (d, &e) in self.eq.iter().enumerate() {
+                    if e != NONE {
+                        trial[d] += alpha * rhs[e];
+                    }
+                }
+                match self.evaluate(&trial, true) {
+                    Ok(tev) => {
+                        let tn = self.free_norm(&tev.residual);
+                        let better = best.as_ref().is_none_or(|b| tn < b.0);
+                        let accept = tn < rn;
+                        if better {
+                            best = Some((tn, trial, tev));
+                        }
+                        if accept {
+                            break;
+                        }
+                    }
+                    Err(e) => last_err = Some(e),
+                }
+                alpha *= 0.5;
+            }
+            match best {
+                Some((_, trial, tev)) => {
+                    u = trial;
+                    ev = tev;
+                }
+                None => return Err(last_err.unwrap_or(IncrementError::Diverged(f64::NAN))),
+            }
+        }
+        Err(IncrementError::NotConverged(f64::NAN))
+    }
+
+    /// Factorises the assembled tangent and solves in place (one Newton iteration).
+    fn solve_into(&mut self, rhs: &mut [f64]) -> Result<(), IncrementError> {
+        let tf = std::time::Instant::now();
+        self.linear.factorise().map_err(|e| IncrementError::Linear(e.0))?;
+        self.timers.add(stage::FACTORISATION, tf.elapsed().as_secs_f64());
+        let ts = std::time::Instant::now();
+        self.linear.solve(rhs).map_err(|e| IncrementError::Linear(e.0))?;
+        self.timers.add(stage::SOLVE, ts.elapsed().as_secs_f64());
+        self.iterations += 1;
+        Ok(())
+    }
+
+    fn commit(
+        &mut self,
+        u: Vec<f64>,
+        ev: Evaluation,
+        iterations: usize,
+        residuals: Vec<f64>,
+    ) -> IncrementReport {
+        let mut work = 0.0;
+        let mut area = vec![0.0; self.model.mesh.nodes.len()];
+        for (e, out) in ev.outs.iter().enumerate() {
+            self.states[e] = out.states;
+            self.stress[e] = out.stress;
+            work += out.plastic_work;
+            for a in 0..4 {
+                area[self.model.mesh.cells[e][a]] += out.nodal_area[a];
+            }
+        }
+        for d in 0..u.len() {
+            self.last_increment[d] = u[d] - self.u[d];
+        }
+        self.u = u;
+        self.force = ev.residual;
+        self.nodal_area = area;
+        self.contact_force = ev.contact.clone();
+        self.plastic_work += work;
+        IncrementReport {
+            iterations,
+            residuals,
+            max_penetration: ev.max_penetration,
+            plastic_work: work,
+            active_contacts: ev.active,
+        }
+    }
+
+    /// Quadrature-point values extrapolated to the nodes and averaged over the elements
+    /// sharing each node.
+    pub fn nodal_average(&self, values: &[[f64; 4]]) -> Vec<f64> {
+        let nn = self.model.mesh.nodes.len();
+        let mut sum = vec![0.0; nn];
+        let mut cnt = vec![0.0; nn];
+        for (e, c) in self.model.mesh.cells.iter().enumerate() {
+            let ex = crate::q4_fbar::extrapolate(&values[e]);
+            for a in 0..4 {
+                sum[c[a]] += ex[a];
+                cnt[c[a]] += 1.0;
+            }
+        }
+        sum.iter().zip(&cnt).map(|(s, c)| if *c > 0.0 { s / c } else { 0.0 }).collect()
+    }
+}
