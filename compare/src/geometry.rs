@@ -219,3 +219,36 @@ pub fn cluster_1d(values: &[f64], gap: f64) -> Vec<Vec<usize>> {
     }
     out
 }
+
+/// The closed counter-clockwise loop `poly` moved outward by `d` (each vertex along the
+/// bisector of its two edge normals, mitre length capped at `2d`).
+pub fn offset_loop(poly: &[Vec2], d: f64) -> Vec<Vec2> {
+    let n = poly.len();
+    if n < 3 || d == 0.0 {
+        return poly.to_vec();
+    }
+    let normal = |a: Vec2, b: Vec2| -> Option<Vec2> {
+        let e = sub(b, a);
+        let l = norm(e);
+        (l > 0.0).then(|| [e[1] / l, -e[0] / l])
+    };
+    (0..n)
+        .map(|i| {
+            let (prev, p, next) = (poly[(i + n - 1) % n], poly[i], poly[(i + 1) % n]);
+            let (n1, n2) = (normal(prev, p), normal(p, next));
+            let nv = match (n1, n2) {
+                (Some(a), Some(b)) => [a[0] + b[0], a[1] + b[1]],
+                (Some(a), None) | (None, Some(a)) => a,
+                (None, None) => return p,
+            };
+            let l = norm(nv);
+            if l < 1e-12 {
+                return p;
+            }
+            let nv = [nv[0] / l, nv[1] / l];
+            let cos = n1.or(n2).map_or(1.0, |a| dot(nv, a)).max(0.5);
+            let m = d / cos;
+            [p[0] + m * nv[0], p[1] + m * nv[1]]
+        })
+        .collect()
+}

@@ -55,13 +55,25 @@ pub fn resolution_mm(result: &RunResult) -> f64 {
     if result.resolution_mm > 0.0 { result.resolution_mm } else { from_disc.max(1e-3) }
 }
 
-/// How close (mm) a boundary point must be to a wall to count as touching it: SPH particle
-/// centres sit about half a spacing inside the surface, so 0.75 dx; FEM nodes sit on it,
-/// so a quarter element (penalty penetration is about 1 % of an element).
+/// How close (mm) a point of the material surface ([`material_surface`]) must be to a wall
+/// to count as touching it: a quarter element for FEM nodes (penalty penetration is about
+/// 1 % of an element), 0.35 dx for SPH (particles jitter about their lattice position).
 pub fn contact_tolerance_mm(result: &RunResult) -> f64 {
     match &result.discretisation {
-        Discretisation::Particles { spacing_mm, .. } => 0.75 * spacing_mm,
+        Discretisation::Particles { spacing_mm, .. } => 0.35 * spacing_mm,
         Discretisation::Mesh { element_mm, .. } => 0.25 * element_mm,
+    }
+}
+
+/// The billet's material surface for the corner metrics: FEM, the boundary nodes; SPH, the
+/// loop of boundary particle centres moved outward by dx/2 (each particle stands for a
+/// dx x dx square, so its centre lies half a spacing inside the surface).
+pub fn material_surface(result: &RunResult, boundary: &[Vec2]) -> Vec<Vec2> {
+    match &result.discretisation {
+        Discretisation::Particles { spacing_mm, .. } => {
+            crate::geometry::offset_loop(boundary, 0.5 * spacing_mm)
+        }
+        Discretisation::Mesh { .. } => boundary.to_vec(),
     }
 }
 
@@ -108,8 +120,9 @@ pub fn method_metrics(settings: &MetricSettings, result: &RunResult) -> MethodMe
     let res = resolution_mm(result);
     let leading_face = frame.map(|f| crate::outline::leading_face(f, &result.surfaces)).unwrap_or_default();
     let boundary = frame.map(|f| crate::outline::boundary(f, &result.surfaces)).unwrap_or_default();
+    let surface = material_surface(result, &boundary);
     let corner =
-        if boundary.len() >= 3 { corner_contact(&boundary, die, contact_tolerance_mm(result)) } else { None };
+        if surface.len() >= 3 { corner_contact(&surface, die, contact_tolerance_mm(result)) } else { None };
     MethodMetrics {
         method: result.method,
         status: result.status,

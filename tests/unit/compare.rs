@@ -281,6 +281,27 @@ fn a_billet_filling_the_die_has_its_outer_angle_and_no_gap() {
 }
 
 #[test]
+fn a_billet_filling_a_sharp_corner_has_no_gap_for_either_discretisation() {
+    // Segal's flow fills the sharp corner; SPH particle centres sit dx/2 inside the walls,
+    // and the material surface (centres moved out by dx/2) reaches them.
+    let c = case("fagan2012-psi0");
+    let settings = MetricSettings::from_case(&c);
+    for method in [Method::Sph, Method::Fem] {
+        let lat = lattice(method, c.scene.billet_origin[1], 59.75, 0.625);
+        let r = result(method, &lat, &[40.0], 40.0, &segal(2.0, 1.0), &const_force);
+        let m = method_metrics(&settings, &r);
+        let gap = m.corner_gap_mm2.expect("contact points");
+        let psi = m.psi_eff_deg.expect("psi_eff");
+        assert!(gap < 1e-9, "{method}: gap {gap}");
+        assert!(psi.abs() < 1e-9, "{method}: psi_eff {psi}");
+    }
+    // The offset itself: a unit square moved out by 0.5 is a square of side 2.
+    let sq = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]];
+    let big = ecap_compare::geometry::offset_loop(&sq, 0.5);
+    assert!((ecap_compare::geometry::signed_area(&big) - 4.0).abs() < 1e-12);
+}
+
+#[test]
 fn simple_shear_gamma_gives_the_shear_angle_atan_one_over_gamma() {
     let c = case("fagan2012-psi0");
     let y0 = c.scene.billet_origin[1];
