@@ -157,6 +157,10 @@ pub struct SphSettings {
     pub xsph: f64,
     /// Contact penalty stiffness as a multiple of the P-wave modulus over dx (dimensionless).
     pub contact_stiffness: f64,
+    /// Corrected kernel gradient (Bonet & Lok 1999) in the velocity gradient, continuity and
+    /// momentum equations (true: exact for linear velocity fields, also at the free and
+    /// contact surfaces; false: the plain SPH sums).
+    pub gradient_correction: bool,
 }
 
 impl Default for SphSettings {
@@ -172,6 +176,7 @@ impl Default for SphSettings {
             artificial_stress_exponent: 4.0,
             xsph: 0.0,
             contact_stiffness: 1.0,
+            gradient_correction: true,
         }
     }
 }

@@ -1,5 +1,7 @@
 //! One SPH ECAP run from the command line, printing the summary and tip region:
-//! `cargo run --release -p ecap-sph --example ecap_run -- [case] [spacing_mm] [speed_mm_s] [threads]`.
+//! `cargo run --release -p ecap-sph --example ecap_run -- [case] [key=value ...]` with keys
+//! `dx` (mm), `speed` (mm/s), `threads`, `eps` (artificial stress), `alpha`, `beta`, `xsph`,
+//! `cfl`, `k` (h/dx), `kernel` (`cubic` or `wendland`), `contact`, `stroke` (mm).
 
 use ecap_scene::{Quiet, ResolutionName, resolve_case};
 
@@ -7,14 +9,33 @@ fn main() {
     let args: Vec<String> = std::env::args().collect();
     let case = resolve_case(args.get(1).map_or("fagan2012-psi45", |s| s.as_str())).expect("case");
     let mut settings = case.sph_settings(ResolutionName::Coarse);
-    if let Some(dx) = args.get(2).and_then(|s| s.parse().ok()) {
-        settings.spacing_mm = dx;
-    }
     let mut scene = case.scene.clone();
-    if let Some(v) = args.get(3).and_then(|s| s.parse().ok()) {
-        scene.piston_speed = v;
+    let mut threads = 0;
+    for kv in args.iter().skip(2) {
+        let (k, v) = kv.split_once('=').expect("key=value");
+        let x: f64 = v.parse().unwrap_or(f64::NAN);
+        match k {
+            "dx" => settings.spacing_mm = x,
+            "speed" => scene.piston_speed = x,
+            "threads" => threads = x as usize,
+            "eps" => settings.artificial_stress = x,
+            "alpha" => settings.viscosity_alpha = x,
+            "beta" => settings.viscosity_beta = x,
+            "xsph" => settings.xsph = x,
+            "cfl" => settings.cfl = x,
+            "k" => settings.smoothing_ratio = x,
+            "contact" => settings.contact_stiffness = x,
+            "stroke" => scene.stroke = x,
+            "kernel" => {
+                settings.kernel = if v == "cubic" {
+                    ecap_scene::Kernel::CubicSpline
+                } else {
+                    ecap_scene::Kernel::WendlandC2
+                }
+            }
+            _ => panic!("unknown key {k}"),
+        }
     }
-    let threads = args.get(4).and_then(|s| s.parse().ok()).unwrap_or(0);
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
     let res = pool.install(|| ecap_sph::run(&scene, &settings, &case.file.name, &Quiet)).unwrap();
     let s = res.summary();

@@ -58,17 +58,28 @@ struct Rate {
     drho: f64,
     /// Deviatoric stress rate `[xx, yy, zz, xy]`, MPa/s.
     ds: [f64; 4],
+    /// Inverse of the gradient-correction matrix, row-major (identity when uncorrected).
+    minv: [f64; 4],
 }
 
-/// Per-particle quantities computed before the pair sums.
+/// What the pair sums read of a particle, packed in one record (two cache lines) and
+/// refreshed before every stage.
 #[derive(Clone, Copy, Debug, Default)]
 struct Prep {
-    /// `sigma/rho²` in-plane `[xx, yy, xy]`.
-    sr: [f64; 3],
-    /// Artificial stress `[xx, yy, xy]`.
-    ra: [f64; 3],
+    /// Position, mm.
+    x: Vec2,
+    /// Velocity, mm/s.
+    v: Vec2,
+    /// Density, t/mm³.
+    rho: f64,
+    /// Mass, t/mm.
+    m: f64,
     /// `m/rho`, mm².
     vol: f64,
+    /// `(sigma/rho²) M^-1` (the gradient-corrected stress term), row-major `[xx, xy, yx, yy]`.
+    sr: [f64; 4],
+    /// Artificial stress `[xx, yy, xy]`.
+    ra: [f64; 3],
 }
 
 /// Cached clearance from a fixed wall: the query point and the distance the particle may
@@ -94,7 +105,14 @@ struct Physics {
     n_as_int: Option<i32>,
     inv_w_dx: f64,
     xsph: f64,
+    correct: bool,
 }
+
+/// Smallest determinant of the correction matrix (1 for a full neighbourhood) at which the
+/// gradient is corrected; below it (a nearly isolated particle) the plain sum is used.
+const MIN_CORRECTION_DET: f64 = 0.05;
+
+const IDENTITY: [f64; 4] = [1.0, 0.0, 0.0, 1.0];
 
 /// Indices of the solver's stage timers.
 #[derive(Clone, Copy)]
@@ -186,6 +204,7 @@ impl Simulation {
             n_as_int: if n_as.fract() == 0.0 && n_as.abs() <= 16.0 { Some(n_as as i32) } else { None },
             inv_w_dx: 1.0 / kernel.value(dx),
             xsph: settings.xsph,
+            correct: settings.gradient_correction,
         };
         let n = body.len();
         let area = body.cell_area();
@@ -244,6 +263,14 @@ impl Simulation {
             timers: [0.0; 5],
         };
         sim.rebuild_neighbours().map_err(|f| SphError::Settings(f.reason))?;
+        // One evaluation of the initial state gives every particle its correction matrix.
+        for k in &mut sim.k2 {
+            k.minv = IDENTITY;
+        }
+        sim.evaluate(false, 0.0).map_err(|f| SphError::Settings(f.reason))?;
+        for (k2, k1) in sim.k2.iter_mut().zip(&sim.k1) {
+            k2.minv = k1.minv;
+        }
         Ok(sim)
     }
 
@@ -357,23 +384,42 @@ impl Simulation {
         };
         let phys = self.phys;
         let mass = &self.mass;
+        // The correction matrix of the latest evaluation (one stage old).
+        let minv_of = if predicted { &self.k1 } else { &self.k2 };
         // Pressure, sigma/rho² and artificial stress per particle.
-        self.prep.par_iter_mut().enumerate().with_min_len(512).for_each(|(a, pr)| {
-            let r = rho[a];
-            // Equation of state p = K (rho/rho0 - 1).
-            let p = phys.bulk * (r / phys.rho0 - 1.0);
-            let sig = [s[a][0] - p, s[a][1] - p, s[a][3]];
-            let inv_r2 = 1.0 / (r * r);
-            pr.sr = [sig[0] * inv_r2, sig[1] * inv_r2, sig[2] * inv_r2];
-            pr.ra = if phys.eps_as > 0.0 { artificial_stress(sig, r, phys.eps_as) } else { [0.0; 3] };
-            pr.vol = mass[a] / r;
-        });
+        self.prep.par_iter_mut().zip(minv_of.par_iter()).enumerate().with_min_len(512).for_each(
+            |(a, (pr, old))| {
+                let r = rho[a];
+                // Equation of state p = K (rho/rho0 - 1).
+                let p = phys.bulk * (r / phys.rho0 - 1.0);
+                let sig = [s[a][0] - p, s[a][1] - p, s[a][3]];
+                let inv_r2 = 1.0 / (r * r);
+                *pr = Prep {
+                    x: x[a],
+                    v: v[a],
+                    rho: r,
+                    m: mass[a],
+                    vol: mass[a] / r,
+                    sr: {
+                        let [xx, yy, xy] = [sig[0] * inv_r2, sig[1] * inv_r2, sig[2] * inv_r2];
+                        let m = if phys.correct { old.minv } else { IDENTITY };
+                        [
+                            xx * m[0] + xy * m[2],
+                            xx * m[1] + xy * m[3],
+                            xy * m[0] + yy * m[2],
+                            xy * m[1] + yy * m[3],
+                        ]
+                    },
+                    ra: if phys.eps_as > 0.0 { artificial_stress(sig, r, phys.eps_as) } else { [0.0; 3] },
+                };
+            },
+        );
         let t1 = Instant::now();
         let prep = &self.prep;
         let nl = &self.neighbours;
         let rates = if predicted { &mut self.k2 } else { &mut self.k1 };
         rates.par_iter_mut().enumerate().with_min_len(256).for_each(|(a, out)| {
-            *out = pair_sums(&phys, nl.of(a), a, x, v, rho, s, mass, prep);
+            *out = pair_sums(&phys, nl.of(a), &prep[a], s[a], prep);
         });
         let t2 = Instant::now();
         // Contact with the walls.
@@ -625,31 +671,21 @@ impl Simulation {
     }
 }
 
-/// The gather sums of particle `a` over its neighbours, and its stress rate.
-#[allow(clippy::too_many_arguments)]
+/// The gather sums of particle `pa` (deviator `sa`) over its neighbours, and its stress rate.
 #[inline(always)]
-fn pair_sums(
-    ph: &Physics,
-    nbrs: &[u32],
-    a: usize,
-    x: &[Vec2],
-    v: &[Vec2],
-    rho: &[f64],
-    s: &[[f64; 4]],
-    mass: &[f64],
-    prep: &[Prep],
-) -> Rate {
-    let (xa, va, ra, pa) = (x[a], v[a], rho[a], prep[a]);
+fn pair_sums(ph: &Physics, nbrs: &[u32], pa: &Prep, sa: [f64; 4], prep: &[Prep]) -> Rate {
+    let (xa, va, ra) = (pa.x, pa.v, pa.rho);
     let h = ph.kernel.h();
     let support2 = 4.0 * h * h;
     let mut drho = 0.0;
     let mut l = [0.0; 4];
     let mut acc = [0.0; 2];
     let mut xs = [0.0; 2];
+    // Gradient-correction matrix M_kj = sum V_b (x_b - x_a)_k grad_j W (Bonet & Lok 1999).
+    let mut mc = [0.0; 4];
     for &b in nbrs {
-        let b = b as usize;
-        let xb = x[b];
-        let dx = [xa[0] - xb[0], xa[1] - xb[1]];
+        let pb = &prep[b as usize];
+        let dx = [xa[0] - pb.x[0], xa[1] - pb.x[1]];
         let r2 = dx[0] * dx[0] + dx[1] * dx[1];
         if r2 >= support2 {
             continue;
@@ -657,8 +693,8 @@ fn pair_sums(
         let r = r2.sqrt();
         let (w, g) = ph.kernel.eval(r);
         let grad = [g * dx[0], g * dx[1]];
-        let dv = [va[0] - v[b][0], va[1] - v[b][1]];
-        let (mb, pb) = (mass[b], &prep[b]);
+        let dv = [va[0] - pb.v[0], va[1] - pb.v[1]];
+        let mb = pb.m;
         // Continuity: drho_a/dt = sum m_b v_ab . grad W.
         drho += mb * (dv[0] * grad[0] + dv[1] * grad[1]);
         // Velocity gradient L_ij = -sum (m_b/rho_b) v_ab,i grad_j W.
@@ -667,11 +703,15 @@ fn pair_sums(
         l[1] -= vb * dv[0] * grad[1];
         l[2] -= vb * dv[1] * grad[0];
         l[3] -= vb * dv[1] * grad[1];
+        mc[0] -= vb * dx[0] * grad[0];
+        mc[1] -= vb * dx[0] * grad[1];
+        mc[2] -= vb * dx[1] * grad[0];
+        mc[3] -= vb * dx[1] * grad[1];
         // Monaghan viscosity and Gray artificial stress.
         let vr = dv[0] * dx[0] + dv[1] * dx[1];
-        let pi = viscosity(vr, r2, h, ph.c, 0.5 * (ra + rho[b]), ph.alpha, ph.beta);
-        let (mut txx, mut tyy, mut txy) =
-            (pa.sr[0] + pb.sr[0] - pi, pa.sr[1] + pb.sr[1] - pi, pa.sr[2] + pb.sr[2]);
+        let pi = viscosity(vr, r2, h, ph.c, 0.5 * (ra + pb.rho), ph.alpha, ph.beta);
+        let (mut txx, mut txy, mut tyx, mut tyy) =
+            (pa.sr[0] + pb.sr[0] - pi, pa.sr[1] + pb.sr[1], pa.sr[2] + pb.sr[2], pa.sr[3] + pb.sr[3] - pi);
         if ph.eps_as > 0.0 {
             let q = w * ph.inv_w_dx;
             let f = match ph.n_as_int {
@@ -685,21 +725,40 @@ fn pair_sums(
             txx += f * (pa.ra[0] + pb.ra[0]);
             tyy += f * (pa.ra[1] + pb.ra[1]);
             txy += f * (pa.ra[2] + pb.ra[2]);
+            tyx += f * (pa.ra[2] + pb.ra[2]);
         }
         // Momentum: dv_a/dt = sum m_b (sigma_a/rho_a² + sigma_b/rho_b² + ...) . grad W.
         acc[0] += mb * (txx * grad[0] + txy * grad[1]);
-        acc[1] += mb * (txy * grad[0] + tyy * grad[1]);
+        acc[1] += mb * (tyx * grad[0] + tyy * grad[1]);
         if ph.xsph > 0.0 {
-            let k = mb / (0.5 * (ra + rho[b])) * w;
+            let k = mb / (0.5 * (ra + pb.rho)) * w;
             xs[0] -= k * dv[0];
             xs[1] -= k * dv[1];
+        }
+    }
+    let mut minv = IDENTITY;
+    if ph.correct {
+        // Corrected gradient L M^-1: exact for linear velocity fields, also at the surface;
+        // the continuity equation then uses the same divergence, drho/dt = -rho tr(L).
+        let det = mc[0] * mc[3] - mc[1] * mc[2];
+        if det > MIN_CORRECTION_DET {
+            let inv = [mc[3] / det, -mc[1] / det, -mc[2] / det, mc[0] / det];
+            minv = inv;
+            l = [
+                l[0] * inv[0] + l[1] * inv[2],
+                l[0] * inv[1] + l[1] * inv[3],
+                l[2] * inv[0] + l[3] * inv[2],
+                l[2] * inv[1] + l[3] * inv[3],
+            ];
+            drho = -ra * (l[0] + l[3]);
         }
     }
     Rate {
         acc,
         vel: [va[0] + ph.xsph * xs[0], va[1] + ph.xsph * xs[1]],
         drho,
-        ds: stress_rate(l, s[a], ph.shear),
+        ds: stress_rate(l, sa, ph.shear),
+        minv,
     }
 }
 

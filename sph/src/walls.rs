@@ -31,6 +31,16 @@ impl Motion {
         if t < tr { 0.5 * self.speed * t * t / tr } else { self.speed * (t - 0.5 * tr) }
     }
 
+    /// Time at which the travel reaches `travel` mm (inverse of [`Motion::travel`]), s.
+    pub fn time_at(&self, travel: f64) -> f64 {
+        let tr = self.ramp_time;
+        if travel < 0.5 * self.speed * tr {
+            (2.0 * travel * tr / self.speed).sqrt()
+        } else {
+            travel / self.speed + 0.5 * tr
+        }
+    }
+
     /// Speed at time `t`, mm/s.
     pub fn velocity(&self, t: f64) -> f64 {
         let tr = self.ramp_time;

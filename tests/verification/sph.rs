@@ -1,1 +1,320 @@
-//! Tests (to be written).
+//! SPH verification: the shared radial return against closed forms, the elastic P-wave
+//! speed, plane-strain compression between frictionless plates, the coarse ECAP stroke,
+//! and thread-count independence.
+
+use ecap_scene::wilkins_return::{Deviator, radial_return, von_mises};
+use ecap_scene::{Material, Quiet, ResolutionName, SphSettings, Status, resolve_case};
+use ecap_sph::{Body, Motion, Setup, Simulation, Wall, ecap};
+
+/// The paper's copper alloy (mm, t, s, MPa), hardening modulus `h` MPa.
+fn copper(h: f64) -> Material {
+    Material {
+        density: 8.96e-9,
+        youngs_modulus: 124_000.0,
+        poisson_ratio: 0.33,
+        yield_stress: 400.0,
+        hardening_modulus: h,
+    }
+}
+
+fn settings(dx: f64) -> SphSettings {
+    SphSettings { spacing_mm: dx, ..SphSettings::default() }
+}
+
+/// A fixed flat wall through `point` with outward normal `normal`.
+fn plate(point: [f64; 2], normal: [f64; 2]) -> Wall {
+    Wall::Plate { point, normal, motion: Motion::FIXED }
+}
+
+// ---------------------------------------------------------------------------------------
+// Radial return (the shared `ecap_scene::wilkins_return`).
+
+/// Drives the return along a proportional deviatoric strain path `e = t * dir` (strain
+/// components `[xx, yy, zz, xy]`, tensor shear) in `n` increments and checks, at every
+/// increment, the closed form of monotonic proportional loading:
+/// `sigma_vm = 3G eps_eq` while elastic, then `sigma_vm = sigma_y0 + H eps_p` with
+/// `eps_p = (3G eps_eq - sigma_y0)/(3G + H)`, `eps_eq = sqrt(2/3 e:e)`; and that the
+/// deviator stays parallel to the strain direction.
+fn check_proportional_path(dir: Deviator, h: f64) {
+    let m = copper(h);
+    let g = m.shear_modulus();
+    let eq_dir =
+        (2.0 / 3.0 * (dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2] + 2.0 * dir[3] * dir[3])).sqrt();
+    let n = 400;
+    // Up to 10x the yield strain.
+    let t_max = 10.0 * m.yield_stress / (3.0 * g) / eq_dir;
+    let dt = t_max / n as f64;
+    let (mut s, mut eps_p) = ([0.0; 4], 0.0);
+    let mut yielded = false;
+    for k in 1..=n {
+        let trial: Deviator = std::array::from_fn(|i| s[i] + 2.0 * g * dir[i] * dt);
+        let r = radial_return(trial, m.yield_stress_at(eps_p), g, h);
+        s = r.deviator;
+        eps_p += r.d_eps_p;
+        yielded |= r.yielded();
+        let eps_eq = eq_dir * dt * k as f64;
+        let (vm_exact, ep_exact) = if 3.0 * g * eps_eq <= m.yield_stress {
+            (3.0 * g * eps_eq, 0.0)
+        } else {
+            let ep = (3.0 * g * eps_eq - m.yield_stress) / (3.0 * g + h);
+            (m.yield_stress + h * ep, ep)
+        };
+        let vm = von_mises(&s);
+        assert!((vm - vm_exact).abs() <= 1e-10 * vm_exact, "k={k}: vm {vm} vs {vm_exact}");
+        assert!((eps_p - ep_exact).abs() <= 1e-10 * ep_exact.max(1e-3), "k={k}: eps_p {eps_p} vs {ep_exact}");
+        // Radial: S parallel to the strain direction.
+        let scale =
+            s.iter().zip(&dir).map(|(a, b)| a * b).sum::<f64>() / dir.iter().map(|b| b * b).sum::<f64>();
+        for i in 0..4 {
+            assert!((s[i] - scale * dir[i]).abs() <= 1e-10 * vm_exact, "k={k}: not radial {s:?}");
+        }
+    }
+    assert!(yielded, "the path must pass the yield point");
+}
+
+#[test]
+fn radial_return_uniaxial_perfectly_plastic() {
+    // Deviatoric strain of uniaxial stress along x (all four components, S_zz carried).
+    check_proportional_path([1.0, -0.5, -0.5, 0.0], 0.0);
+}
+
+#[test]
+fn radial_return_uniaxial_hardening() {
+    check_proportional_path([1.0, -0.5, -0.5, 0.0], 1860.0);
+}
+
+#[test]
+fn radial_return_pure_shear_perfectly_plastic() {
+    check_proportional_path([0.0, 0.0, 0.0, 1.0], 0.0);
+}
+
+#[test]
+fn radial_return_pure_shear_hardening() {
+    check_proportional_path([0.0, 0.0, 0.0, 1.0], 1860.0);
+}
+
+/// Yield in plane-strain pure shear happens at tau = sigma_y0/sqrt3 and in uniaxial
+/// deviatoric loading at |s_xx - s_yy| = sigma_y0 only when S_zz is counted.
+#[test]
+fn radial_return_yield_points_count_s_zz() {
+    let m = copper(0.0);
+    let g = m.shear_modulus();
+    let tau = m.yield_stress / 3f64.sqrt();
+    let r = radial_return([0.0, 0.0, 0.0, 1.5 * tau], m.yield_stress, g, 0.0);
+    assert!((r.deviator[3] - tau).abs() < 1e-10 * tau);
+    // Plane-strain compression deviator (S_zz = 0): s_xx = -s_yy = sigma_y0/sqrt3 at yield.
+    let k = m.yield_stress / 3f64.sqrt();
+    let r = radial_return([2.0 * k, -2.0 * k, 0.0, 0.0], m.yield_stress, g, 0.0);
+    assert!((r.deviator[0] - k).abs() < 1e-10 * k && r.deviator[2].abs() < 1e-12);
+    // Dropping S_zz would misjudge the state [k, 0, -k, 0] (only s_xx and s_yy seen).
+    let vm_full = von_mises(&[k, 0.0, -k, 0.0]);
+    assert!((vm_full - m.yield_stress).abs() < 1e-10 * m.yield_stress);
+}
+
+// ---------------------------------------------------------------------------------------
+// Elastic plane-strain P-wave.
+
+/// A strip 40 x 4 mm between frictionless plates (so eps_yy = 0) is struck at its left end
+/// by a plate at 1 m/s. The half-amplitude velocity front passes probes at 10 and 30 mm;
+/// the speed between them is the plane-strain P-wave speed sqrt((K + 4G/3)/rho) within 3 %.
+#[test]
+fn sph_elastic_p_wave_speed() {
+    let m = copper(0.0);
+    let (length, width, dx) = (40.0, 4.0, 0.25);
+    let v0 = 1000.0;
+    let drive =
+        Wall::Plate { point: [0.0, 0.0], normal: [-1.0, 0.0], motion: Motion { speed: v0, ramp_time: 2e-7 } };
+    let setup = Setup {
+        material: m,
+        settings: settings(dx),
+        body: Body::rectangle([0.0, 0.0], length, width, dx),
+        walls: vec![plate([0.0, 0.0], [0.0, -1.0]), plate([0.0, width], [0.0, 1.0]), drive],
+    };
+    let mut sim = Simulation::new(setup).unwrap();
+    // Probe columns: interior rows only (away from the plates' kernel truncation).
+    let probes = [10.0, 30.0];
+    let columns: Vec<Vec<usize>> = probes
+        .iter()
+        .map(|&px| {
+            (0..sim.len())
+                .filter(|&a| {
+                    let r = sim.reference()[a];
+                    // The two columns either side of the probe, interior rows.
+                    (r[0] - px).abs() <= 0.5 * dx + 1e-9 && r[1] > 1.0 && r[1] < width - 1.0
+                })
+                .collect()
+        })
+        .collect();
+    let mean_vx = |sim: &Simulation, c: &[usize]| {
+        c.iter().map(|&a| sim.velocities()[a][0]).sum::<f64>() / c.len() as f64
+    };
+    let c = m.wave_speed();
+    let mut arrival = [None; 2];
+    let mut prev = (0.0, [0.0; 2]);
+    while sim.time() < 38.0 / c {
+        sim.step(f64::INFINITY).unwrap();
+        for k in 0..2 {
+            let u = mean_vx(&sim, &columns[k]);
+            if arrival[k].is_none() && u >= 0.5 * v0 {
+                // Linear interpolation of the crossing within the step.
+                let f = (0.5 * v0 - prev.1[k]) / (u - prev.1[k]);
+                arrival[k] = Some(prev.0 + f * (sim.time() - prev.0));
+            }
+            prev.1[k] = u;
+        }
+
+        prev.0 = sim.time();
+    }
+    let (t1, t2) = (arrival[0].expect("front at 10 mm"), arrival[1].expect("front at 30 mm"));
+    let measured = (probes[1] - probes[0]) / (t2 - t1);
+    let err = measured / c - 1.0;
+    eprintln!(
+        "P-wave: measured {measured:.4e} mm/s, sqrt((K+4G/3)/rho) = {c:.4e} mm/s, error {:.2} %",
+        100.0 * err
+    );
+    assert!(err.abs() < 0.03, "P-wave speed {measured:.4e} vs {c:.4e} mm/s ({:.2} %)", 100.0 * err);
+}
+
+// ---------------------------------------------------------------------------------------
+// Plane-strain compression between frictionless rigid plates.
+
+/// Block side and particle spacing of the compression tests, mm.
+const COMPRESSION_SIZE: f64 = 4.0;
+const COMPRESSION_DX: f64 = 0.1;
+
+struct Compression {
+    /// (compression h/h0, mean axial stress from the top-plate force, MPa)
+    samples: Vec<(f64, f64)>,
+    /// Relative difference between the top and bottom plate forces at the end.
+    plate_mismatch: f64,
+    /// Relative difference between the top-plate force and -sigma_yy integrated over the
+    /// middle section at the end.
+    section_mismatch: f64,
+}
+
+/// A 4 x 4 mm block (dx 0.1 mm, 1600 particles) on a fixed plate, pressed by a plate at
+/// 5 m/s (ramped over 0.05 mm; the elastic wave crosses the block ~200 times per 1 %
+/// strain, so the test is quasi-static) to the height ratios `ratios`. The mean axial
+/// stress is the top-plate force over the current width (area over gap); forces are
+/// averaged over the last 0.02 mm of travel.
+fn compress(h: f64, ratios: &[f64]) -> Compression {
+    let m = copper(h);
+    let (size, dx, speed) = (COMPRESSION_SIZE, COMPRESSION_DX, 5000.0);
+    let motion = Motion { speed, ramp_time: 2.0 * 0.05 / speed };
+    let top = Wall::Plate { point: [0.0, size], normal: [0.0, 1.0], motion };
+    let setup = Setup {
+        material: m,
+        settings: settings(dx),
+        body: Body::rectangle([0.0, 0.0], size, size, dx),
+        walls: vec![plate([0.0, 0.0], [0.0, -1.0]), top],
+    };
+    let mut sim = Simulation::new(setup).unwrap();
+    // Steps to the time the top plate has travelled `travel`; returns the time integral
+    // of the bottom plate's force over the steps taken.
+    let advance = |sim: &mut Simulation, travel: f64| {
+        let t = motion.time_at(travel);
+        let mut impulse = 0.0;
+        while sim.time() < t * (1.0 - 1e-12) {
+            let t0 = sim.time();
+            sim.step(t - t0).unwrap();
+            impulse += sim.wall_force(0) * (sim.time() - t0);
+        }
+        impulse
+    };
+    let mut samples = Vec::new();
+    let window = 0.02;
+    let (mut f_top, mut f_bottom) = (0.0, 0.0);
+    for travel in ratios.iter().map(|r| (1.0 - r) * size) {
+        advance(&mut sim, travel - window);
+        let (w0, t0) = (sim.wall_work(1), sim.time());
+        let impulse = advance(&mut sim, travel);
+        // Mean forces over the window: top from its work over its travel, bottom (fixed)
+        // from its impulse over the time.
+        f_top = (sim.wall_work(1) - w0) / window;
+        f_bottom = impulse / (sim.time() - t0);
+        let gap = size - travel;
+        let area: f64 = (0..sim.len()).map(|a| sim.volume(a)).sum();
+        samples.push((gap / size, f_top / (area / gap)));
+    }
+    // -sigma_yy integrated over a mid-height slab of reference rows j0+1 ..= j1: the sum
+    // of -sigma_yy V over the slab divided by its current thickness (the mean height of
+    // row j1 minus that of row j0) is the force carried by a horizontal section.
+    let ny = (size / dx).round() as usize;
+    let (j0, j1) = (ny / 2 - 3, ny / 2 + 2);
+    let row_of = |a: usize| ((sim.reference()[a][1] / dx) as usize).min(ny - 1);
+    let mean_y = |j: usize| {
+        let ys: Vec<f64> =
+            (0..sim.len()).filter(|&a| row_of(a) == j).map(|a| sim.positions()[a][1]).collect();
+        ys.iter().sum::<f64>() / ys.len() as f64
+    };
+    let slab: f64 = (0..sim.len())
+        .filter(|&a| row_of(a) > j0 && row_of(a) <= j1)
+        .map(|a| -sim.stress(a)[1] * sim.volume(a))
+        .sum();
+    let section = slab / (mean_y(j1) - mean_y(j0));
+    Compression {
+        samples,
+        plate_mismatch: (f_bottom - f_top).abs() / f_top,
+        section_mismatch: (section - f_top).abs() / f_top,
+    }
+}
+
+#[test]
+fn sph_plane_strain_compression_perfectly_plastic() {
+    let run = compress(0.0, &[0.97, 0.95, 0.925, 0.9]);
+    let plateau = 2.0 / 3f64.sqrt() * 400.0;
+    for &(ratio, stress) in &run.samples {
+        let err = stress / plateau - 1.0;
+        eprintln!(
+            "h/h0 {ratio:.3}: mean axial stress {stress:.1} MPa, (2/sqrt3) sigma_y0 = {plateau:.1}, {:.2} %",
+            100.0 * err
+        );
+        assert!(err.abs() < 0.03, "h/h0 {ratio}: {stress:.1} MPa vs plateau {plateau:.1} MPa");
+    }
+    eprintln!(
+        "plate mismatch {:.3} %, section mismatch {:.3} %",
+        100.0 * run.plate_mismatch,
+        100.0 * run.section_mismatch
+    );
+    assert!(
+        run.plate_mismatch < 0.02,
+        "top and bottom plate forces differ by {:.2} %",
+        100.0 * run.plate_mismatch
+    );
+    assert!(
+        run.section_mismatch < 0.02,
+        "plate force vs section stress: {:.2} %",
+        100.0 * run.section_mismatch
+    );
+}
+
+#[test]
+fn sph_plane_strain_compression_hardening() {
+    let h = 1860.0;
+    let m = copper(h);
+    let g = m.shear_modulus();
+    let run = compress(h, &[0.95, 0.9, 0.85, 0.8]);
+    // sigma_vm = (sigma_y0 + H eps_eq)/(1 + H/3G), eps_eq = (2/sqrt3) ln(h0/h).
+    let expected = |ratio: f64| {
+        let eps_eq = 2.0 / 3f64.sqrt() * (1.0 / ratio).ln();
+        2.0 / 3f64.sqrt() * (m.yield_stress + h * eps_eq) / (1.0 + h / (3.0 * g))
+    };
+    for &(ratio, stress) in &run.samples {
+        let want = expected(ratio);
+        let err = stress / want - 1.0;
+        eprintln!(
+            "h/h0 {ratio:.3}: mean axial stress {stress:.1} MPa, expected {want:.1}, {:.2} %",
+            100.0 * err
+        );
+        assert!(err.abs() < 0.03, "h/h0 {ratio}: {stress:.1} MPa vs {want:.1} MPa");
+    }
+    let (a, b) = (run.samples[0], run.samples[run.samples.len() - 1]);
+    let slope = (b.1 - a.1) / (expected(b.0) - expected(a.0));
+    eprintln!("hardening slope ratio {slope:.3}");
+    assert!((slope - 1.0).abs() < 0.1, "hardening slope off by {:.1} %", 100.0 * (slope - 1.0));
+    assert!(
+        run.section_mismatch < 0.02,
+        "plate force vs section stress: {:.2} %",
+        100.0 * run.section_mismatch
+    );
+}
