@@ -70,6 +70,26 @@ struct RunArgs {
     quiet: bool,
 }
 
+/// Options of the studies, which run many independent solver runs.
+#[derive(clap::Args, Debug, Clone)]
+struct StudyArgs {
+    /// Independent runs at once (the threads are shared among them).
+    #[arg(long, default_value_t = 1)]
+    jobs: usize,
+    /// Worker threads in all (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// No progress bars.
+    #[arg(long)]
+    quiet: bool,
+}
+
+impl StudyArgs {
+    fn threads(&self) -> usize {
+        self.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+    }
+}
+
 #[derive(Subcommand, Debug)]
 enum Command {
     /// List the bundled cases and the user cases under ./cases.
@@ -137,18 +157,11 @@ enum Command {
         /// FEM ladder in mm, comma separated (default: the case's `resolution.fem_ladder_mm`).
         #[arg(long, value_delimiter = ',')]
         fem_ladder: Option<Vec<f64>>,
-        /// Independent runs at once (threads are shared among them).
-        #[arg(long, default_value_t = 1)]
-        jobs: usize,
         /// Output folder (default: reports/<case>/sweep).
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Worker threads in all (default: all cores).
-        #[arg(long)]
-        threads: Option<usize>,
-        /// No progress bars.
-        #[arg(long)]
-        quiet: bool,
+        #[command(flatten)]
+        study: StudyArgs,
     },
     /// Reproduce a paper: run its bundled cases through both methods (cached), write each
     /// case's report and the reproduction report reports/<paper>/report.md with figures.
@@ -171,18 +184,11 @@ enum Command {
     Stability {
         /// Case file or bundled case name.
         case: String,
-        /// Independent runs at once.
-        #[arg(long, default_value_t = 1)]
-        jobs: usize,
         /// Output folder (default: reports/<case>/stability).
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Worker threads in all (default: all cores).
-        #[arg(long)]
-        threads: Option<usize>,
-        /// No progress bars.
-        #[arg(long)]
-        quiet: bool,
+        #[command(flatten)]
+        study: StudyArgs,
     },
 }
 
@@ -250,10 +256,8 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
                 }
             }
         }
-        Command::Sweep { case, methods, sph_ladder, fem_ladder, jobs, out, threads, quiet } => {
+        Command::Sweep { case, methods, sph_ladder, fem_ladder, out, study } => {
             let case = ecap_scene::resolve_case(&case)?;
-            let threads =
-                threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
             let mut ladders = Vec::new();
             for m in methods {
                 let m = Method::from(m);
@@ -284,19 +288,29 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             }
             let base = report_dir(&case, None);
             let dir = out.unwrap_or_else(|| base.join("sweep"));
-            let (sweep, _) =
-                ecap_bench::studies::sweep(&case, &ladders, &base.join("cache"), jobs, threads, quiet)?;
+            let (sweep, _) = ecap_bench::studies::sweep(
+                &case,
+                &ladders,
+                &base.join("cache"),
+                study.jobs,
+                study.threads(),
+                study.quiet,
+            )?;
             ecap_bench::study_report::write_sweep(&sweep, &dir)?;
             println!("sweep: {}", dir.join("table.md").display());
             Ok(ExitCode::SUCCESS)
         }
-        Command::Stability { case, jobs, out, threads, quiet } => {
+        Command::Stability { case, out, study } => {
             let case = ecap_scene::resolve_case(&case)?;
-            let threads =
-                threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
             let base = report_dir(&case, None);
             let dir = out.unwrap_or_else(|| base.join("stability"));
-            let rows = ecap_bench::studies::stability(&case, &base.join("cache"), jobs, threads, quiet)?;
+            let rows = ecap_bench::studies::stability(
+                &case,
+                &base.join("cache"),
+                study.jobs,
+                study.threads(),
+                study.quiet,
+            )?;
             ecap_bench::study_report::write_stability(&case.file.name, &rows, &dir)?;
             println!("stability: {}", dir.join("table.md").display());
             Ok(ExitCode::SUCCESS)
@@ -349,7 +363,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             println!(
                 "{method} {}: {} at {:.2}/{:.1} mm, {} steps, {:.1} s -> {}",
                 case.file.name,
-                status_name(s.status),
+                s.status.name(),
                 s.stroke_reached_mm,
                 s.stroke_mm,
                 s.steps,
@@ -359,7 +373,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             match s.status {
                 Status::Completed => Ok(ExitCode::SUCCESS),
                 Status::Failed | Status::NotImplemented => {
-                    eprintln!("{method} run {}: {}", status_name(s.status), s.reason);
+                    eprintln!("{method} run {}: {}", s.status.name(), s.reason);
                     Ok(ExitCode::from(1))
                 }
             }
@@ -388,7 +402,7 @@ fn compare(
         if !run.quiet || r.status != Status::Completed {
             eprintln!(
                 "{method}: {} at {:.2}/{:.1} mm in {:.1} s{}",
-                status_name(r.status),
+                r.status.name(),
                 r.stroke_reached_mm,
                 r.stroke_mm,
                 r.cost.wall_s,
@@ -400,14 +414,6 @@ fn compare(
     let summary = ecap_compare::report::write_report(case, &results[0], &results[1], dir)
         .with_context(|| format!("writing the report in {}", dir.display()))?;
     Ok(summary)
-}
-
-fn status_name(s: Status) -> &'static str {
-    match s {
-        Status::Completed => "completed",
-        Status::Failed => "failed",
-        Status::NotImplemented => "not_implemented",
-    }
 }
 
 fn list_cases() {

@@ -13,14 +13,6 @@ fn opt(v: Option<f64>, digits: usize) -> String {
     v.map_or("–".to_string(), |v| format!("{v:.digits$}"))
 }
 
-fn status_word(s: Status) -> &'static str {
-    match s {
-        Status::Completed => "completed",
-        Status::Failed => "failed",
-        Status::NotImplemented => "not_implemented",
-    }
-}
-
 /// Writes the sweep's table (markdown and CSV), JSON and one chart per headline metric.
 pub fn write_sweep(sweep: &Sweep, dir: &Path) -> Result<()> {
     std::fs::create_dir_all(dir)?;
@@ -54,7 +46,7 @@ pub fn write_sweep(sweep: &Sweep, dir: &Path) -> Result<()> {
             r.run.iterations.to_string(),
             r.run.wall_s.to_string(),
             r.run.peak_memory_bytes.to_string(),
-            status_word(r.run.status).to_string(),
+            r.run.status.name().to_string(),
             r.run.reason.clone(),
             r.run.stroke_reached_mm.to_string(),
             f(m.tip_height_mm),
@@ -83,7 +75,7 @@ pub fn write_sweep(sweep: &Sweep, dir: &Path) -> Result<()> {
         let status = if r.run.status == Status::Completed {
             "completed".to_string()
         } else {
-            format!("{} at {:.1} mm: {}", status_word(r.run.status), r.run.stroke_reached_mm, r.run.reason)
+            format!("{} at {:.1} mm: {}", r.run.status.name(), r.run.stroke_reached_mm, r.run.reason)
         };
         writeln!(
             md,
@@ -190,7 +182,7 @@ pub fn write_stability(case: &str, rows: &[StabilityRow], dir: &Path) -> Result<
             r.variant.name.clone(),
             r.variant.method.name().to_string(),
             r.variant.resolution_mm.to_string(),
-            status_word(r.run.status).to_string(),
+            r.run.status.name().to_string(),
             r.run.reason.clone(),
             r.stroke_fraction.to_string(),
             r.run.steps.to_string(),
@@ -227,7 +219,7 @@ pub fn write_stability(case: &str, rows: &[StabilityRow], dir: &Path) -> Result<
         let outcome = if r.run.status == Status::Completed {
             "completed".to_string()
         } else {
-            format!("{}: {}", status_word(r.run.status), r.run.reason)
+            format!("{}: {}", r.run.status.name(), r.run.reason)
         };
         writeln!(
             md,

@@ -44,6 +44,23 @@ pub enum Status {
     NotImplemented,
 }
 
+impl Status {
+    /// The `summary.json` spelling: `completed`, `failed`, `not_implemented`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Status::Completed => "completed",
+            Status::Failed => "failed",
+            Status::NotImplemented => "not_implemented",
+        }
+    }
+}
+
+impl std::fmt::Display for Status {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 /// Material points of one frame, as structs of arrays (one entry per point).
 #[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
 pub struct Points {

@@ -269,18 +269,13 @@ pub fn validate(f: &CaseFile, origin: &str) -> Result<Scene, CaseError> {
             ));
         }
     }
-    for (i, &v) in res.sph_ladder_mm.iter().enumerate() {
-        let fld = format!("resolution.sph_ladder_mm[{i}]");
-        c.positive(&fld, v)?;
-        if v > bw / 4.0 {
-            return Err(c.fail(&fld, format!("{v} mm is larger than W/4 = {} mm", bw / 4.0)));
-        }
-    }
-    for (i, &v) in res.fem_ladder_mm.iter().enumerate() {
-        let fld = format!("resolution.fem_ladder_mm[{i}]");
-        c.positive(&fld, v)?;
-        if v > bw / 4.0 {
-            return Err(c.fail(&fld, format!("{v} mm is larger than W/4 = {} mm", bw / 4.0)));
+    for (name, ladder) in [("sph_ladder_mm", &res.sph_ladder_mm), ("fem_ladder_mm", &res.fem_ladder_mm)] {
+        for (i, &v) in ladder.iter().enumerate() {
+            let fld = format!("resolution.{name}[{i}]");
+            c.positive(&fld, v)?;
+            if v > bw / 4.0 {
+                return Err(c.fail(&fld, format!("{v} mm is larger than W/4 = {} mm", bw / 4.0)));
+            }
         }
     }
 
