@@ -1,1 +1,45 @@
-//! Tests (to be written).
+//! Verification of the comparison on real runs of both solvers (SPEC §5): the coarse
+//! psi = 45° benchmark, its gate, and its metrics against the analytical values.
+
+use ecap_scene::{Quiet, ResolutionName, Status};
+
+#[test]
+#[ignore = "runs both solvers on the coarse psi = 45° case: about 15 min on 2 cores"]
+fn coarse_psi45_benchmark_gate_and_metrics() {
+    let case = ecap_scene::resolve_case("fagan2012-psi45").expect("bundled case");
+    let name = case.file.name.clone();
+    let sph =
+        ecap_sph::run(&case.scene, &case.sph_settings(ResolutionName::Coarse), &name, &Quiet).expect("sph");
+    let fem =
+        ecap_fem::run(&case.scene, &case.fem_settings(ResolutionName::Coarse), &name, &Quiet).expect("fem");
+    assert_eq!(sph.status, Status::Completed, "{}", sph.reason);
+    assert_eq!(fem.status, Status::Completed, "{}", fem.reason);
+    let dir = std::env::temp_dir().join(format!("ecap-verify-compare-{}", std::process::id()));
+    let t0 = std::time::Instant::now();
+    let s = ecap_compare::write_report(&case, &sph, &fem, &dir).expect("report");
+    assert!(t0.elapsed().as_secs_f64() < 120.0, "report took {:?}", t0.elapsed());
+    // The gate passes at the case's tolerance and fails at 1e-4.
+    let tol = case.file.gate.tip_height_rel_tolerance;
+    assert!(ecap_compare::gate(&s, tol).is_ok(), "{:?}", ecap_compare::gate(&s, tol));
+    assert!(ecap_compare::gate(&s, 1e-4).is_err());
+    let m = |k: &str| &s.metrics[k];
+    for method in ["sph", "fem"] {
+        let v = |k: &str| if method == "sph" { m(k).sph } else { m(k).fem }.expect(k);
+        // Shear angle within 10 % of atan(1/gamma) with Iwahashi's gamma (30.8° at psi = 45°).
+        let a = m("shear_angle_deg").analytic.unwrap();
+        assert!((v("shear_angle_deg") - a).abs() < 0.1 * a, "{method} shear {}", v("shear_angle_deg"));
+        // ABCD strain within 25 % of Iwahashi (the paper's SPH is 20 % below it at psi = 0).
+        let e = m("abcd_strain").analytic.unwrap();
+        assert!((v("abcd_strain") - e).abs() < 0.25 * e, "{method} abcd {}", v("abcd_strain"));
+        // The billet cannot fill more than the die: psi_eff at least psi, and a small gap.
+        assert!(v("psi_eff_deg") > 44.0 && v("psi_eff_deg") < 60.0, "{method} psi_eff {}", v("psi_eff_deg"));
+        // Mean force within 25 % of the energy balance W sigma_y0 eps.
+        let f = m("mean_force_n_per_mm").analytic.unwrap();
+        assert!(
+            (v("mean_force_n_per_mm") - f).abs() < 0.25 * f,
+            "{method} force {}",
+            v("mean_force_n_per_mm")
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
