@@ -589,3 +589,24 @@ fn report_of_a_failed_and_a_missing_method_still_has_their_sections() {
     assert!(dir.join("fig2_strain_fields.png").is_file());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn figure_lines_are_clipped_to_the_chart_and_circles_fit_exactly() {
+    use ecap_compare::figures::clip_polyline;
+    // In, out through the right edge; the next segment misses the box; the last comes
+    // back in through the top at x = 0.5 - 1/5 (slope 5).
+    let runs = clip_polyline(&[(0.5, 0.5), (2.0, 0.5), (0.5, 2.0), (0.25, 0.75)], [0.0, 0.0], [1.0, 1.0]);
+    assert_eq!(runs.len(), 2);
+    assert_eq!(runs[0], vec![(0.5, 0.5), (1.0, 0.5)]);
+    assert!((runs[1][0].0 - 0.3).abs() < 1e-12 && (runs[1][0].1 - 1.0).abs() < 1e-12, "{runs:?}");
+    assert_eq!(runs[1][1], (0.25, 0.75));
+    assert!(clip_polyline(&[(2.0, 2.0), (3.0, 3.0)], [0.0, 0.0], [1.0, 1.0]).is_empty());
+    let pts: Vec<Vec2> = (0..7)
+        .map(|k| {
+            let t = 0.3 + 0.1 * k as f64;
+            [1.0 + 2.0 * t.cos(), -3.0 + 2.0 * t.sin()]
+        })
+        .collect();
+    let (c, r) = ecap_compare::geometry::fit_circle(&pts).expect("circle");
+    assert!((c[0] - 1.0).abs() < 1e-9 && (c[1] + 3.0).abs() < 1e-9 && (r - 2.0).abs() < 1e-9, "{c:?} {r}");
+}
