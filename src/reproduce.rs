@@ -6,9 +6,7 @@
 //! Every number in the report is computed from the runs; only the paper's values are
 //! constants here ([`PAPER`]).
 
-use crate::reproduce_figures::{
-    ForceChart, ForceLine, MapGridFigure, MapPanel, Scale, render_png, speed_map,
-};
+use crate::reproduce_figures::{ForceChart, ForceLine, MapGridFigure, MapPanel, Scale, render_png};
 use crate::runner::{RunOptions, run_method};
 use anyhow::{Context, Result};
 use ecap_compare::field::{FieldSampler, sample_on_grid};
@@ -295,9 +293,11 @@ pub fn corner_stats(r: &RunResult, f: &Frame, case: &Case) -> CornerStats {
             slow += v;
         }
     }
+    // The corner metrics' own surface (SPH: particle centres moved out by dx/2).
     let boundary = ecap_compare::outline::boundary(f, &r.surfaces);
-    let gap = if boundary.len() >= 3 {
-        ecap_compare::effective_angle::corner_contact(&boundary, &case.scene.die, contact_tolerance_mm(r))
+    let surface = ecap_compare::metrics::material_surface(r, &boundary);
+    let gap = if surface.len() >= 3 {
+        ecap_compare::effective_angle::corner_contact(&surface, &case.scene.die, contact_tolerance_mm(r))
             .map_or(0.0, |c| ecap_compare::effective_angle::corner_gap_area(&c, &case.scene.die))
     } else {
         0.0
@@ -434,11 +434,15 @@ pub struct Row {
     pub digits: usize,
     /// Why ours differ.
     pub why: String,
+    /// The cases the row's values come from (0 psi = 45°, 1 psi = 0, 2 psi = 0 with hardening).
+    pub cases: Vec<usize>,
 }
 
 impl Row {
     fn diff_text(&self) -> String {
         let one = |ours: Option<f64>, p: Option<f64>| match (ours, p) {
+            (Some(o), Some(p)) if o.is_finite() && self.unit == "%" => format!("{:+.0} points", o - p),
+            (Some(o), Some(p)) if o.is_finite() && p == 0.0 => format!("{:+.*}", self.digits, o - p),
             (Some(o), Some(p)) if o.is_finite() => {
                 format!("{:+.*} ({})", self.digits, o - p, pct(rel(Some(o), Some(p))))
             }
@@ -496,6 +500,7 @@ pub fn rows(ctx: &Ctx) -> Vec<Row> {
     let sph_pts = (tol_tip / ctx.psi45.case.resolution(ctx.resolution).sph_spacing_mm).max(0.0);
     rows.push(Row {
         figure: "Fig. 3",
+        cases: vec![0],
         quantity: "tip height at the end of the stroke, psi = 45°".into(),
         unit: "mm",
         sph: t.0,
@@ -506,13 +511,19 @@ pub fn rows(ctx: &Ctx) -> Vec<Row> {
         why: format!(
             "{} The tip height is our definition (the paper gives none): the cross-channel extent of the \
              leading face within {tol_tip:.3} mm of its foremost point, after a 40 mm stroke counted from the \
-             billet resting on the die (the paper states no stroke origin). That band is {sph_pts:.1} SPH \
-             spacing(s) deep here, so which particles of the face count as tip changes in whole rows, and the \
-             height with it{}.",
-            if close {
-                "Both within 15 % of the paper's."
+             billet resting on the die (the paper states no stroke origin). {} That band is {sph_pts:.1} SPH \
+             spacing(s) deep here, so which particles count as tip changes in whole rows{}.",
+            if close { "Both within 15 % of the paper's." } else { "Not both within 15 % of the paper's." },
+            if t.0.zip(t.1).is_some_and(|(a, b)| a < 2.0 * tol_tip && b < 2.0 * tol_tip) {
+                "In both our methods the leading face ends in a wedge whose apex, the face's inner end, is its \
+                 foremost point (Fig. 3 below), so the part within the tolerance is barely more than the band \
+                 itself; the blunt 2.6–3 mm front the paper shows does not form. A likely cause is the start: \
+                 our billet rests on the arc's upper end, 5.18 mm below the inner corner, so the lowest 5.18 mm \
+                 of its inner side enter the exit channel first and form the upper half of the front, while the \
+                 lower face turns only its lower half (a start with the lower face level with the inner corner \
+                 would make the whole face the front)."
             } else {
-                "Not both within 15 % of the paper's."
+                "The front is blunt, as in the paper."
             },
             if coarse { "; the coarse runs resolve the front end least" } else { "" }
         ),
@@ -520,6 +531,7 @@ pub fn rows(ctx: &Ctx) -> Vec<Row> {
     let rd = rel(t.0, t.1);
     rows.push(Row {
         figure: "Fig. 3",
+        cases: vec![0],
         quantity: "tip height (SPH − FEM) / FEM, psi = 45°".into(),
         unit: "%",
         sph: rd.map(|x| 100.0 * x),
@@ -542,6 +554,7 @@ pub fn rows(ctx: &Ctx) -> Vec<Row> {
     let fl = ctx.psi45.cmp.field.as_ref().map(|d| d.l2_rel);
     rows.push(Row {
         figure: "Fig. 2",
+        cases: vec![0],
         quantity: "PEEQ field difference ‖SPH − FEM‖₂ / ‖FEM‖₂, psi = 45°".into(),
         unit: "-",
         sph: fl,
@@ -561,6 +574,7 @@ pub fn rows(ctx: &Ctx) -> Vec<Row> {
     let e0 = iwahashi_strain(phi, 0.0);
     rows.push(Row {
         figure: "Table 1",
+        cases: vec![1],
         quantity: "ABCD mean PEEQ, psi = 0, H = 0".into(),
         unit: "-",
         sph: a0.0,
@@ -585,6 +599,7 @@ pub fn rows(ctx: &Ctx) -> Vec<Row> {
     });
     rows.push(Row {
         figure: "Table 1",
+        cases: vec![2],
         quantity: "ABCD mean PEEQ, psi = 0, H = 1.86 GPa".into(),
         unit: "-",
         sph: a1.0,
@@ -610,6 +625,7 @@ pub fn rows(ctx: &Ctx) -> Vec<Row> {
     let paper_hr = 100.0 * (1.0 - paper::ABCD_H186 / paper::ABCD_H0);
     rows.push(Row {
         figure: "Table 1",
+        cases: vec![1, 2],
         quantity: "strain reduction by hardening, 1 − ε(H=1.86)/ε(H=0)".into(),
         unit: "%",
         sph: hr.0,
@@ -622,6 +638,7 @@ pub fn rows(ctx: &Ctx) -> Vec<Row> {
     let pe = per(|m| psi_eff(ctx.hard, m));
     rows.push(Row {
         figure: "Fig. 5",
+        cases: vec![2],
         quantity: "effective outer angle psi_eff, H = 1.86 GPa".into(),
         unit: "°",
         sph: pe.0,
@@ -643,6 +660,7 @@ pub fn rows(ctx: &Ctx) -> Vec<Row> {
     let pe0 = per(|m| psi_eff(ctx.psi0, m));
     rows.push(Row {
         figure: "Fig. 6a",
+        cases: vec![1],
         quantity: "effective outer angle psi_eff, H = 0".into(),
         unit: "°",
         sph: pe0.0,
@@ -667,6 +685,7 @@ pub fn rows(ctx: &Ctx) -> Vec<Row> {
         let iw = per(|m| psi_eff(c, m).map(|p| iwahashi_strain(phi, p.to_radians())));
         rows.push(Row {
             figure: "Table 1",
+            cases: vec![if c.case.scene.material.hardening_modulus > 0.0 { 2 } else { 1 }],
             quantity: format!("Iwahashi strain at our psi_eff, {name}"),
             unit: "-",
             sph: iw.0,
@@ -684,6 +703,7 @@ pub fn rows(ctx: &Ctx) -> Vec<Row> {
     let al = per(|m| psi_eff(ctx.hard, m).map(|p| alkorta_strain(phi, p.to_radians())));
     rows.push(Row {
         figure: "Table 1",
+        cases: vec![2],
         quantity: "Alkorta–Gil Sevillano strain at our psi_eff, H = 1.86 GPa".into(),
         unit: "-",
         sph: al.0,
@@ -699,6 +719,7 @@ pub fn rows(ctx: &Ctx) -> Vec<Row> {
     let sh0 = deg(shear_angle(iwahashi_shear(phi, 0.0)));
     rows.push(Row {
         figure: "Fig. 7a",
+        cases: vec![1],
         quantity: "shear angle of initially horizontal lines, psi = 0".into(),
         unit: "°",
         sph: s0.0,
@@ -721,6 +742,7 @@ pub fn rows(ctx: &Ctx) -> Vec<Row> {
     let sh45 = deg(shear_angle(iwahashi_shear(phi, ctx.psi45.case.scene.die.psi)));
     rows.push(Row {
         figure: "Fig. 7b",
+        cases: vec![0, 1],
         quantity: "shear angle, psi = 45°".into(),
         unit: "°",
         sph: s45.0,
@@ -740,6 +762,7 @@ pub fn rows(ctx: &Ctx) -> Vec<Row> {
     let a45 = per(|m| abcd(ctx.psi45, m));
     rows.push(Row {
         figure: "Fig. 6",
+        cases: vec![0, 1],
         quantity: "ABCD mean PEEQ, psi = 45°, H = 0".into(),
         unit: "-",
         sph: a45.0,
@@ -764,6 +787,7 @@ pub fn rows(ctx: &Ctx) -> Vec<Row> {
     let slip = slip_line_pressure(ctx.psi0.case.scene.material.yield_stress) * w;
     rows.push(Row {
         figure: "Fig. 8",
+        cases: vec![1],
         quantity: "mean piston force over the 2nd half of the stroke, psi = 0".into(),
         unit: "N/mm",
         sph: f0.0,
@@ -771,13 +795,25 @@ pub fn rows(ctx: &Ctx) -> Vec<Row> {
         paper: (Some(slip), Some(slip)),
         paper_text: format!("curve only; slip-line 2k·W = {slip:.0}"),
         digits: 0,
-        why: "The paper's Fig. 8 has no numbers we can read; the slip-line field of a frictionless sharp die is \
-              the analytical steady value. Below it when the billet does not fill the sharp corner (a rounder \
-              path needs less work)."
-            .into(),
+        why: {
+            let word = |v: Option<f64>| match rel(v, Some(slip)) {
+                Some(r) if r.abs() <= 0.05 => format!("within 5 % of it ({})", pct(Some(r))),
+                Some(r) if r < 0.0 => format!("below it ({})", pct(Some(r))),
+                Some(r) => format!("above it ({})", pct(Some(r))),
+                None => "not available".to_string(),
+            };
+            format!(
+                "The paper's Fig. 8 has no numbers we can read; the slip-line field of a frictionless sharp die \
+                 is the analytical steady value. SPH is {}, FEM {}; SPH's contact holds the particles about a \
+                 spacing off the walls, which effectively narrows the channel and rounds the corner.",
+                word(f0.0),
+                word(f0.1)
+            )
+        },
     });
     rows.push(Row {
         figure: "Fig. 8",
+        cases: vec![0],
         quantity: "mean piston force over the 2nd half of the stroke, psi = 45°".into(),
         unit: "N/mm",
         sph: f45.0,
@@ -790,6 +826,7 @@ pub fn rows(ctx: &Ctx) -> Vec<Row> {
     let fr = red(f0, f45);
     rows.push(Row {
         figure: "Fig. 8",
+        cases: vec![0, 1],
         quantity: "mean-force reduction 1 − F(45°)/F(0°)".into(),
         unit: "%",
         sph: fr.0,
@@ -801,11 +838,18 @@ pub fn rows(ctx: &Ctx) -> Vec<Row> {
             "Our mean is over the second half of the stroke (the paper does not say over what it averaged). \
              Iwahashi's strains predict 1 − ε(45°)/ε(0°) = {:.0} % for perfectly plastic material; {}",
             100.0 * (1.0 - iwahashi_strain(phi, ctx.psi45.case.scene.die.psi) / e0),
-            if fr.0.zip(fr.1).is_some_and(|(a, b)| a < 10.0 && b < 10.0) {
-                "our reduction is small because our psi = 0 billet already rounds the sharp corner, so the two \
-                 dies strain the material almost equally."
-            } else {
-                "the remaining difference follows the strain difference (energy balance)."
+            {
+                let sr = red(a0, a45);
+                format!(
+                    "our ABCD strain falls by {} (SPH) / {} (FEM) from psi = 0 to 45°, so the force follows the \
+                     strain (energy balance, section 4); at psi = 45° our strain is below Iwahashi's {:.3} \
+                     (corner gap along the arc: SPH {} mm², FEM {} mm²).",
+                    f(sr.0, 0) + " %",
+                    f(sr.1, 0) + " %",
+                    iwahashi_strain(phi, ctx.psi45.case.scene.die.psi),
+                    f(ctx.psi45.cmp.sph.corner_gap_mm2, 1),
+                    f(ctx.psi45.cmp.fem.corner_gap_mm2, 1)
+                )
             }
         ),
     });
@@ -844,6 +888,19 @@ fn percentile(mut v: Vec<f64>, q: f64) -> f64 {
     v[((v.len() - 1) as f64 * q).round() as usize]
 }
 
+/// "FEM failed at 7.44 of 40 mm" style note for a run that did not complete, else `None`.
+fn failure_note(r: &RunResult) -> Option<String> {
+    (r.status != Status::Completed).then(|| {
+        format!(
+            "{} {} at {:.2} of {:.0} mm",
+            method_word(r.method),
+            status_word(r.status),
+            r.stroke_reached_mm,
+            r.stroke_mm
+        )
+    })
+}
+
 fn method_word(m: Method) -> &'static str {
     match m {
         Method::Sph => "SPH",
@@ -879,7 +936,9 @@ fn strain_grid<'d>(
         })
         .collect();
     let refs: Vec<&[Vec2]> = outlines.iter().map(|o| o.as_slice()).collect();
-    let extent = extent_of(&refs, w, 0.08 * w);
+    let mut extent = extent_of(&refs, w, 0.08 * w);
+    // The entry channel above 1.5 W holds undeformed material only: crop it.
+    extent[1][1] = extent[1][1].min(1.5 * w);
     let grid = MapGridFigure::grid(extent, panel_w);
     let mut panels = Vec::new();
     let mut all = Vec::new();
@@ -899,9 +958,8 @@ fn strain_grid<'d>(
                 frame.map_or("no frame".to_string(), |f| format!("{:.1} mm", f.stroke_mm))
             ),
             empty_message: format!(
-                "{} {}: no frame at {:.0} %",
-                method_word(*m),
-                status_word(r.status),
+                "{}: no frame at {:.0} %",
+                failure_note(r).unwrap_or_else(|| method_word(*m).to_string()),
                 100.0 * fr
             ),
             map,
@@ -1054,7 +1112,7 @@ fn write_figures(ctx: &Ctx, reports: &Path, dir: &Path) -> Result<Figures> {
     }
     let mut fig = strain_grid(die0, String::new(), &cells, 2, 560);
     let xmax = fig.extent[1][0];
-    fig.extent = [[-w - 1.0, -w - 1.0], [xmax, 1.6 * w]];
+    fig.extent = [[-w - 1.0, -w - 1.0], [xmax, 1.5 * w]];
     let grid = MapGridFigure::grid(fig.extent, fig.panel_w);
     for (panel, (c, m, fr)) in fig.panels.iter_mut().zip(&cells) {
         let r = c.run(*m);
@@ -1075,7 +1133,7 @@ fn write_figures(ctx: &Ctx, reports: &Path, dir: &Path) -> Result<Figures> {
         }
         let sh = c.metrics(*m).shear.as_ref();
         panel.title = format!(
-            "{} {}: shear angle {} ± {}° ({} rows)",
+            "{} {}: shear angle {} ± {}° (mean of {} rows)",
             method_word(*m),
             short(c),
             f(sh.map(|s| s.angle_deg), 1),
@@ -1083,7 +1141,7 @@ fn write_figures(ctx: &Ctx, reports: &Path, dir: &Path) -> Result<Figures> {
             sh.map_or(0, |s| s.rows.len())
         );
     }
-    fig.title = "Fig. 7 redone: lines that were horizontal every 2.5 mm (black: the rows measured, wholly past the corner in the ABCD band)".into();
+    fig.title = "Fig. 7 redone: material lines that were horizontal, every 2.5 mm (black: among the rows measured — wholly past the corner, in the ABCD band)".into();
     let fig = with_dies(fig, &[die0, die0, &ctx.psi45.case.scene.die, &ctx.psi45.case.scene.die]);
     render_png(dir, "fig7_shear_lines", &fig)?;
     list.push((
@@ -1099,12 +1157,15 @@ fn write_figures(ctx: &Ctx, reports: &Path, dir: &Path) -> Result<Figures> {
     let phi = die0.phi;
     let sy = ctx.psi0.case.scene.material.yield_stress;
     let mut lines = Vec::new();
-    for (c, col) in [(ctx.psi0, RGBColor(200, 70, 20)), (ctx.psi45, RGBColor(30, 90, 200))] {
-        for m in METHODS {
+    for (c, cols) in [
+        (ctx.psi0, [RGBColor(240, 130, 40), RGBColor(140, 20, 20)]),
+        (ctx.psi45, [RGBColor(70, 150, 235), RGBColor(20, 40, 130)]),
+    ] {
+        for (mi, m) in METHODS.into_iter().enumerate() {
             let r = c.run(m);
             lines.push(ForceLine {
                 name: format!("{} {}", method_word(m), short(c)),
-                colour: col,
+                colour: cols[mi],
                 dashed: m == Method::Fem,
                 points: thin(r.history.iter().map(|h| (h.stroke_mm, h.force_n_per_mm)).collect(), 3000),
                 mean: force(c, m),
@@ -1113,14 +1174,14 @@ fn write_figures(ctx: &Ctx, reports: &Path, dir: &Path) -> Result<Figures> {
     }
     let fig = ForceChart {
         title: format!(
-            "Fig. 8 redone: piston force, psi = 0° and 45° (H = 0), SPH solid, FEM dashed — {}",
+            "Fig. 8 redone: piston force, psi = 0° (orange, red) and 45° (blues), H = 0; SPH solid, FEM dashed — {}",
             resolution_word(ctx.resolution)
         ),
         lines,
         levels: vec![
             (
                 format!("slip line 2k·W (psi = 0°) = {:.2} kN/mm", 1e-3 * slip_line_pressure(sy) * w),
-                RGBColor(200, 70, 20),
+                RGBColor(140, 20, 20),
                 slip_line_pressure(sy) * w,
             ),
             (
@@ -1128,7 +1189,7 @@ fn write_figures(ctx: &Ctx, reports: &Path, dir: &Path) -> Result<Figures> {
                     "W·σy0·ε_Iwahashi (psi = 45°) = {:.2} kN/mm",
                     1e-3 * w * sy * iwahashi_strain(phi, ctx.psi45.case.scene.die.psi)
                 ),
-                RGBColor(30, 90, 200),
+                RGBColor(20, 40, 130),
                 w * sy * iwahashi_strain(phi, ctx.psi45.case.scene.die.psi),
             ),
         ],
@@ -1154,7 +1215,11 @@ fn write_figures(ctx: &Ctx, reports: &Path, dir: &Path) -> Result<Figures> {
             let frame = frame_at(r, fr);
             let mut panel = MapPanel {
                 title: format!("{} {}, {:.0} % stroke", method_word(m), short(c), 100.0 * fr),
-                empty_message: format!("{}: no frame", status_word(r.status)),
+                empty_message: format!(
+                    "{}: no frame at {:.0} %",
+                    failure_note(r).unwrap_or_else(|| method_word(m).to_string()),
+                    100.0 * fr
+                ),
                 ..Default::default()
             };
             if let Some(frame) = frame {
@@ -1198,14 +1263,19 @@ fn write_figures(ctx: &Ctx, reports: &Path, dir: &Path) -> Result<Figures> {
     }
     let fig = MapGridFigure {
         title: format!(
-            "Fig. 9 redone: speed / piston speed in the outer corner (red: below {:.0} %; arrows: velocity, {:.2} mm = piston speed)",
+            "Fig. 9 redone: speed / piston speed in the outer corner (magenta: below {:.0} %; arrows: velocity, {:.2} mm = piston speed)",
             100.0 * SLOW,
             0.08 * w
         ),
         panels,
         cols: 2,
-        scale: Scale { min: 0.0, max: 1.6, map: speed_map, label: "|v| / piston speed (-)".into() },
-        highlight_colour: RGBColor(230, 30, 30),
+        scale: Scale {
+            min: 0.4,
+            max: 1.6,
+            map: ecap_compare::figures::diverging,
+            label: "|v| / piston speed (-), clipped to 0.4–1.6".into(),
+        },
+        highlight_colour: RGBColor(230, 0, 230),
         die: die0,
         dies: Vec::new(),
         extent,
@@ -1216,7 +1286,7 @@ fn write_figures(ctx: &Ctx, reports: &Path, dir: &Path) -> Result<Figures> {
         "fig9",
         "fig9_corner_velocity".to_string(),
         format!(
-            "Fig. 9 redone: the outer corner of the sharp die, material speed over the piston speed (red: |v| < {:.0} % of it, 'barely moves'), with velocity arrows; top two rows psi = 0, H = 0 at 50 % and 100 % of the stroke, bottom row H = 1.86 GPa.",
+            "Fig. 9 redone: the outer corner of the sharp die, material speed over the piston speed (white: the piston speed; magenta: |v| < {:.0} % of it, 'barely moves', none in these frames unless visible), with velocity arrows; top two rows psi = 0, H = 0 at 50 % and 100 % of the stroke, bottom row H = 1.86 GPa.",
             100.0 * SLOW
         ),
     ));
@@ -1321,7 +1391,25 @@ fn markdown(ctx: &Ctx, figs: &Figures, wall_s: f64) -> String {
         "| paper | quantity | unit | paper's value | ours SPH | ours FEM | ours − paper | why they differ |\n",
     );
     md.push_str("|---|---|---|---|---|---|---|---|\n");
+    let cs = ctx.cases();
     for row in rows(ctx) {
+        let fails = |m: Method| -> Vec<String> {
+            row.cases
+                .iter()
+                .filter_map(|&k| failure_note(cs[k].run(m)).map(|n| format!("{n} ({})", case_label(cs[k]))))
+                .collect()
+        };
+        let (fs, ff) = (fails(Method::Sph), fails(Method::Fem));
+        let mark = |v: Option<f64>, fl: &[String]| {
+            let t = f(v, row.digits);
+            if fl.is_empty() || t == "–" { t } else { format!("{t} †") }
+        };
+        let mut why = row.why.clone();
+        for n in fs.iter().chain(&ff) {
+            why = format!(
+                "**† {n}**: its value is from the last state reached, not the end of the stroke. {why}"
+            );
+        }
         let _ = writeln!(
             md,
             "| {} | {} | {} | {} | {} | {} | {} | {} |",
@@ -1329,10 +1417,10 @@ fn markdown(ctx: &Ctx, figs: &Figures, wall_s: f64) -> String {
             row.quantity,
             row.unit,
             row.paper_text,
-            f(row.sph, row.digits),
-            f(row.fem, row.digits),
+            mark(row.sph, &fs),
+            mark(row.fem, &ff),
             row.diff_text(),
-            row.why
+            why
         );
     }
     md.push('\n');
@@ -1460,11 +1548,12 @@ fn markdown(ctx: &Ctx, figs: &Figures, wall_s: f64) -> String {
     let square = 0.25 * w * w;
     for (ci, c) in [(1usize, ctx.psi0), (2, ctx.hard)] {
         let [es, ef] = &ctx.extra[ci];
-        let n = es.corner.len().max(ef.corner.len());
-        for k in 0..n {
-            let (a, b) = (es.corner.get(k), ef.corner.get(k));
-            let frac = a.or(b).map_or(0.0, |x| x.fraction);
-            let cell = |x: Option<&CornerStats>| {
+        let mut fracs: Vec<f64> = es.corner.iter().chain(&ef.corner).map(|x| x.fraction).collect();
+        fracs.sort_by(f64::total_cmp);
+        fracs.dedup_by(|a, b| (*a - *b).abs() < 0.005);
+        for frac in fracs {
+            let pick = |e: &'_ Extra| e.corner.iter().find(|x| (x.fraction - frac).abs() < 0.005).copied();
+            let cell = |x: Option<CornerStats>| {
                 x.map_or("– | – | – | –".to_string(), |x| {
                     format!(
                         "{:.1} | {:.2} | {:.2} | {:.2}",
@@ -1472,18 +1561,28 @@ fn markdown(ctx: &Ctx, figs: &Figures, wall_s: f64) -> String {
                     )
                 })
             };
-            let _ = writeln!(md, "| {} | {:.0} % | {} | {} |", case_label(c), 100.0 * frac, cell(a), cell(b));
+            let _ = writeln!(
+                md,
+                "| {} | {:.0} % ({:.1} mm) | {} | {} |",
+                case_label(c),
+                100.0 * frac,
+                frac * c.case.scene.stroke,
+                cell(pick(es)),
+                cell(pick(ef))
+            );
         }
     }
-    let verdict = |e: &Extra, m: Method| {
+    let verdict = |c: &CaseRuns, e: &Extra, m: Method| {
         let last = e.corner.last();
-        let late = || e.corner.iter().filter(|x| x.fraction >= 0.2);
+        let failed = failure_note(c.run(m))
+            .map_or(String::new(), |n| format!(" — **{n}**, so only its frames up to there count"));
+        let late = || e.corner.iter().filter(|x| x.fraction >= 0.1);
         let peak_slow = late().map(|x| x.slow_mm2).fold(0.0, f64::max);
         let peak_gap = late().map(|x| x.gap_mm2).fold(0.0, f64::max);
         let dmz = peak_slow >= 0.05 * square;
         let gap = peak_gap >= 0.05 * square;
         format!(
-            "{}: {} (largest slow area {:.1} mm², largest gap {:.1} mm² of the {:.0} mm² square{})",
+            "{}: {} (largest slow area {:.1} mm², largest gap {:.1} mm² of the {:.0} mm² square{}){}",
             method_word(m),
             match (dmz, gap) {
                 (true, false) => "a dead-metal zone forms",
@@ -1497,17 +1596,18 @@ fn markdown(ctx: &Ctx, figs: &Figures, wall_s: f64) -> String {
             last.map_or(String::new(), |l| format!(
                 "; at the end: slow {:.1} mm², gap {:.1} mm²",
                 l.slow_mm2, l.gap_mm2
-            ))
+            )),
+            failed
         )
     };
     let _ = writeln!(
         md,
         "\n**psi = 0, H = 0** — {}; {}.\n\n**psi = 0, H = 1.86 GPa** — {}; {}.\n\n(A zone counts when it covers \
-         at least 5 % of the corner square in some frame past 20 % of the stroke.)\n",
-        verdict(&ctx.extra[1][0], Method::Sph),
-        verdict(&ctx.extra[1][1], Method::Fem),
-        verdict(&ctx.extra[2][0], Method::Sph),
-        verdict(&ctx.extra[2][1], Method::Fem)
+         at least 5 % of the corner square in some frame past 10 % of the stroke.)\n",
+        verdict(ctx.psi0, &ctx.extra[1][0], Method::Sph),
+        verdict(ctx.psi0, &ctx.extra[1][1], Method::Fem),
+        verdict(ctx.hard, &ctx.extra[2][0], Method::Sph),
+        verdict(ctx.hard, &ctx.extra[2][1], Method::Fem)
     );
     fig_md(&mut md, figs, "fig9");
 
@@ -1536,9 +1636,10 @@ fn markdown(ctx: &Ctx, figs: &Figures, wall_s: f64) -> String {
             let rhs2 = e.band.map(|b| s.die.width * b.1);
             let _ = writeln!(
                 md,
-                "| {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+                "| {} | {}{} | {} | {} | {} | {} | {} | {} | {} |",
                 case_label(c),
                 method_word(*m),
+                failure_note(c.run(*m)).map_or(String::new(), |n| format!(" († {n})")),
                 f(fm, 0),
                 f(rhs1, 0),
                 f(rhs2, 0),

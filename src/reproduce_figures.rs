@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 const FONT: &str = "sans-serif";
 const DIE_COLOUR: RGBColor = RGBColor(30, 30, 30);
 const TITLE_H: u32 = 44;
-const BAR_W: u32 = 150;
+const BAR_W: u32 = 190;
 const X_LABEL: u32 = 38;
 const Y_LABEL: u32 = 48;
 const CAPTION: u32 = 26;
@@ -244,23 +244,18 @@ impl Figure for MapGridFigure<'_> {
             }
             draw_die(&mut chart, die, die_ext)?;
         }
-        draw_bar(&bar, &self.scale, self.panel_h())
+        draw_bar(&bar, &self.scale)
     }
 }
 
-fn draw_bar<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>,
-    s: &Scale,
-    panel_h: u32,
-) -> Result<(), String> {
+fn draw_bar<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, s: &Scale) -> Result<(), String> {
     let (lo, hi) = if s.max > s.min { (s.min, s.max) } else { (s.min - 0.5, s.min + 0.5) };
-    let (top, _) = area.split_vertically(panel_h.max(200));
-    let mut chart = ChartBuilder::on(&top)
+    let mut chart = ChartBuilder::on(area)
         .margin_top(CAPTION + MARGIN)
         .margin_bottom(X_LABEL + MARGIN)
         .margin_left(4)
-        .margin_right(60)
-        .y_label_area_size(64)
+        .margin_right(50)
+        .y_label_area_size(96)
         .build_cartesian_2d(0.0..1.0, lo..hi)
         .map_err(e2s)?;
     let n = 128;
@@ -355,13 +350,19 @@ impl Figure for ForceChart {
             chart
                 .draw_series(DashedLineSeries::new(
                     [(0.0, v * kn), (self.stroke_mm, v * kn)],
-                    3,
-                    5,
+                    2,
+                    4,
                     col.stroke_width(1),
                 ))
                 .map_err(e2s)?
                 .label(name.clone())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], col.stroke_width(1)));
+                .legend(move |(x, y)| {
+                    EmptyElement::at((x, y))
+                        + PathElement::new(vec![(0, 0), (2, 0)], col.stroke_width(1))
+                        + PathElement::new(vec![(6, 0), (8, 0)], col.stroke_width(1))
+                        + PathElement::new(vec![(12, 0), (14, 0)], col.stroke_width(1))
+                        + PathElement::new(vec![(18, 0), (20, 0)], col.stroke_width(1))
+                });
         }
         for l in &self.lines {
             let col = l.colour;
