@@ -36,6 +36,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         r.cost.threads
     );
     println!("wall {:.2} s, peak memory {:.1} MB", r.cost.wall_s, r.cost.peak_memory_bytes as f64 / 1e6);
+    println!("mean force over the second half {:?} N/mm", r.summary().mean_force_n_per_mm);
     for (k, v) in &r.cost.stages.seconds {
         println!("  {k:14} {v:8.3} s  ({:.3} ms per iteration)", 1e3 * v / (r.cost.iterations.max(1) as f64));
     }

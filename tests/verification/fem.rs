@@ -451,7 +451,17 @@ fn fem_ecap_psi0_sharp_corner_completes_or_fails_cleanly() {
     assert!(finite_frames(&r), "non-finite values in the result");
     assert!(!r.frames.is_empty());
     match r.status {
-        Status::Completed => assert!((r.stroke_reached_mm - case.scene.stroke).abs() < 1e-9),
+        Status::Completed => {
+            assert!((r.stroke_reached_mm - case.scene.stroke).abs() < 1e-9);
+            // Slip-line field of the frictionless sharp 90-degree die (Segal): p = 2k,
+            // k = sigma_y0 / sqrt3, so F = 2k W = 5.77 kN/mm; 10 % for the coarse mesh.
+            let slip_line = 2.0 * 400.0 / 3f64.sqrt() * 12.5;
+            let mean = r.summary().mean_force_n_per_mm.unwrap();
+            assert!(
+                (mean / slip_line - 1.0).abs() < 0.1,
+                "mean force {mean:.0} vs slip line {slip_line:.0} N/mm"
+            );
+        }
         Status::Failed => {
             assert!(!r.reason.is_empty());
             let last = r.frames.last().unwrap();
