@@ -1,10 +1,16 @@
 //! The updated-Lagrangian elastoplastic SPH system and its time step (SPEC §2).
 //!
 //! Per particle a, summed over neighbours b in gather form (no write races):
-//! - continuity: `drho_a/dt = sum_b m_b (v_a - v_b) . grad_a W_ab`;
-//! - velocity gradient: `L_a = -sum_b (m_b/rho_b) (v_a - v_b) (x) grad_a W_ab`;
-//! - momentum: `dv_a/dt = sum_b m_b (sigma_a/rho_a² + sigma_b/rho_b² + (R_a + R_b) f_ab^n
-//!   - Pi_ab I) . grad_a W_ab + F_contact/m_a`, `sigma = S - p I`;
+//! - velocity gradient: `L_a = -sum_b (m_b/rho_b) (v_a - v_b) (x) grad_a W_ab`, corrected
+//!   (Bonet & Lok 1999, setting `gradient_correction`) as `L_a M_a^-1` with
+//!   `M_a = sum_b (m_b/rho_b) (x_b - x_a) (x) grad_a W_ab`, exact for linear velocity fields
+//!   also at free and contact surfaces;
+//! - continuity: `drho_a/dt = -rho_a tr(L_a)` (corrected), or the plain
+//!   `sum_b m_b (v_a - v_b) . grad_a W_ab`;
+//! - momentum: `dv_a/dt = sum_b m_b (sigma_a M_a^-1/rho_a² + sigma_b M_b^-1/rho_b²
+//!   + (R_a + R_b) f_ab^n - Pi_ab I) . grad_a W_ab + F_contact/m_a`, `sigma = S - p I`
+//!   (antisymmetric in a, b: momentum is conserved; `M^-1` from the previous stage, so the
+//!   sums need one neighbour pass);
 //! - equation of state `p = K (rho/rho0 - 1)`; Jaumann stress rate ([`crate::jaumann`]);
 //!   Wilkins radial return (`ecap_scene::wilkins_return`) after every stage;
 //! - XSPH (optional): `dx_a/dt = v_a + eps sum_b (m_b/rho_ab) (v_b - v_a) W_ab`.

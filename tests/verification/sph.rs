@@ -318,3 +318,140 @@ fn sph_plane_strain_compression_hardening() {
         100.0 * run.section_mismatch
     );
 }
+
+// ---------------------------------------------------------------------------------------
+// ECAP.
+
+/// Test spacing of the ECAP stroke, mm: at the quasi-static speed below, the case's coarse
+/// 0.625 mm takes ~5 min on two cores and 1.0 mm ~1 min, so the default test runs at
+/// 1.25 mm (10 x 48 particles); `sph_ecap_psi45_case_coarse_full_stroke` (ignored) runs
+/// the case's own coarse spacing.
+const ECAP_TEST_SPACING_MM: f64 = 1.25;
+
+/// Spacing of the short thread-count comparison, mm.
+const THREADS_TEST_SPACING_MM: f64 = 1.0;
+
+/// Piston speed of the ECAP test, mm/s. The kinetic energy includes the billet's rigid
+/// translation 0.5 M v², so the kinetic/plastic-work criterion (from 1 % of the final
+/// plastic work) needs v below about 3 m/s.
+const ECAP_TEST_SPEED_MM_S: f64 = 2500.0;
+
+/// The psi = 45° bundled case presses its full stroke at spacing `dx`: completed, no
+/// particle centre outside the die at any frame, kinetic energy under 2 % of the plastic
+/// work, and the leading face has left the entry channel.
+fn ecap_full_stroke(dx: f64) {
+    let case = resolve_case("fagan2012-psi45").unwrap();
+    let mut settings = case.sph_settings(ResolutionName::Coarse);
+    settings.spacing_mm = dx;
+    let mut scene = case.scene.clone();
+    scene.piston_speed = ECAP_TEST_SPEED_MM_S;
+    let res = ecap_sph::run(&scene, &settings, &case.file.name, &Quiet).unwrap();
+    assert_eq!(res.status, Status::Completed, "{}", res.reason);
+    assert!((res.stroke_reached_mm - scene.stroke).abs() < 1e-9);
+    assert_eq!(res.frames.len(), scene.frames.len());
+    for f in &res.frames {
+        let worst =
+            f.points.position.iter().map(|p| scene.die.distance(*p)).fold(f64::NEG_INFINITY, f64::max);
+        assert!(
+            worst <= 0.0,
+            "stroke {:.2} mm: a particle centre is {worst:.4} mm outside the die",
+            f.stroke_mm
+        );
+    }
+    let summary = res.summary();
+    let ratio = summary.max_kinetic_over_plastic_work.unwrap();
+    eprintln!(
+        "ECAP psi45 dx {dx} mm: {} steps, {:.1} s, max KE/Wp {:.4}, mean force {:.0} N/mm",
+        res.cost.steps,
+        res.cost.wall_s,
+        ratio,
+        summary.mean_force_n_per_mm.unwrap_or(f64::NAN)
+    );
+    assert!(ratio < 0.02, "kinetic/plastic work {ratio:.4} >= 2 %");
+    let last = res.history.last().unwrap();
+    eprintln!(
+        "energy: plastic work {:.4e}, piston work {:.4e}, kinetic {:.4e} N mm/mm",
+        last.plastic_work, last.external_work, last.kinetic
+    );
+    // The leading face is in the exit channel (x > 0) at the end of the stroke.
+    let end = res.final_frame().unwrap();
+    for &i in &res.surfaces.leading_face {
+        assert!(
+            end.points.position[i as usize][0] > 0.0,
+            "leading-face particle {i} still in the entry channel"
+        );
+    }
+}
+
+#[test]
+fn sph_ecap_psi45_full_stroke() {
+    ecap_full_stroke(ECAP_TEST_SPACING_MM);
+}
+
+#[test]
+#[ignore = "about 5 minutes on two cores: the case's coarse spacing at the quasi-static speed"]
+fn sph_ecap_psi45_case_coarse_full_stroke() {
+    let case = resolve_case("fagan2012-psi45").unwrap();
+    ecap_full_stroke(case.sph_settings(ResolutionName::Coarse).spacing_mm);
+}
+
+/// Results do not depend on the thread count: a short ECAP run (1 mm spacing, 2 mm of
+/// stroke) on 1 and 2 threads is bitwise identical.
+#[test]
+fn sph_results_independent_of_thread_count() {
+    let case = resolve_case("fagan2012-psi45").unwrap();
+    let mut settings = case.sph_settings(ResolutionName::Coarse);
+    settings.spacing_mm = THREADS_TEST_SPACING_MM;
+    let mut scene = case.scene.clone();
+    scene.stroke = 2.0;
+    scene.frames = vec![0.5, 1.0];
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| ecap_sph::run(&scene, &settings, "threads", &Quiet).unwrap())
+    };
+    let (one, two) = (run(1), run(2));
+    assert_eq!((one.cost.threads, two.cost.threads), (1, 2));
+    assert_eq!(one.status, Status::Completed, "{}", one.reason);
+    assert_eq!(one.frames, two.frames, "frames differ between 1 and 2 threads");
+    assert_eq!(one.history, two.history, "histories differ between 1 and 2 threads");
+    assert!(
+        one.frames.last().unwrap().points.eps_p.iter().any(|&e| e > 0.0),
+        "the run must reach plasticity"
+    );
+}
+
+/// Failure is a result: without artificial viscosity, with a CFL number far above the
+/// stability limit, the run stops with status failed, a reason, the stroke reached and a
+/// frame of the last state.
+#[test]
+fn sph_unstable_run_fails_cleanly() {
+    let case = resolve_case("fagan2012-psi45").unwrap();
+    let mut settings = case.sph_settings(ResolutionName::Coarse);
+    settings.spacing_mm = THREADS_TEST_SPACING_MM;
+    settings.cfl = 1.0;
+    settings.viscosity_alpha = 0.0;
+    settings.viscosity_beta = 0.0;
+    settings.smoothing_ratio = 1.0;
+    let res = ecap_sph::run(&case.scene, &settings, "unstable", &Quiet).unwrap();
+    assert_eq!(res.status, Status::Failed);
+    assert!(!res.reason.is_empty());
+    assert!(res.stroke_reached_mm < case.scene.stroke);
+    let last = res.final_frame().expect("a frame of the last state");
+    assert!((last.stroke_mm - res.stroke_reached_mm).abs() < 1e-12);
+    eprintln!("unstable run: {} at {:.3} mm", res.reason, res.stroke_reached_mm);
+}
+
+/// The ECAP piston moves exactly as the scene prescribes.
+#[test]
+fn sph_piston_motion_matches_scene() {
+    let case = resolve_case("fagan2012-psi45").unwrap();
+    let s = &case.scene;
+    let setup = ecap::setup(s, &case.sph_settings(ResolutionName::Coarse));
+    let Wall::Plate { point, motion, .. } = &setup.walls[ecap::PISTON] else { panic!("piston is a plate") };
+    assert_eq!(point[1], s.piston_start());
+    for t in [0.0, 0.5 * s.ramp_time(), s.ramp_time(), 3.0 * s.ramp_time()] {
+        assert!((motion.travel(t) - s.piston_travel(t)).abs() < 1e-12 * (1.0 + s.piston_travel(t)));
+        assert!((motion.velocity(t) - s.piston_velocity(t)).abs() < 1e-9 * s.piston_speed);
+        assert!((motion.time_at(s.piston_travel(t)) - t).abs() < 1e-12);
+    }
+}
