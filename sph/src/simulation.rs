@@ -7,8 +7,8 @@
 //!   also at free and contact surfaces;
 //! - continuity: `drho_a/dt = -rho_a tr(L_a)` (corrected), or the plain
 //!   `sum_b m_b (v_a - v_b) . grad_a W_ab`;
-//! - momentum: `dv_a/dt = sum_b m_b (sigma_a M_a^-1/rho_a² + sigma_b M_b^-1/rho_b²
-//!   + (R_a + R_b) f_ab^n - Pi_ab I) . grad_a W_ab + F_contact/m_a`, `sigma = S - p I`
+//! - momentum: `dv_a/dt = sum_b m_b (sigma_a M_a^-1/rho_a² + sigma_b M_b^-1/rho_b² +
+//!   (R_a + R_b) f_ab^n - Pi_ab I) . grad_a W_ab + F_contact/m_a`, `sigma = S - p I`
 //!   (antisymmetric in a, b: momentum is conserved; `M^-1` from the previous stage, so the
 //!   sums need one neighbour pass);
 //! - equation of state `p = K (rho/rho0 - 1)`; Jaumann stress rate ([`crate::jaumann`]);
