@@ -13,6 +13,12 @@ pub fn past_corner(die: &Die, p: Vec2) -> bool {
     cross(c, p) > 0.0
 }
 
+/// Whether `p` is in the exit channel: ahead of the inner corner along the exit axis
+/// (`p · e > 0`, for phi = 90° `x > 0`), where the material has left the corner.
+pub fn in_exit_channel(die: &Die, p: Vec2) -> bool {
+    crate::geometry::dot(p, die.exit_axis()) > 0.0
+}
+
 /// Volume-weighted PEEQ of the band and how much of it has passed the corner.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct AbcdStrain {

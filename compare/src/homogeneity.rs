@@ -1,6 +1,6 @@
 //! Strain inhomogeneity across the billet's width in the steady zone (SPEC §5.8).
 
-use crate::abcd::past_corner;
+use crate::abcd::in_exit_channel;
 use crate::geometry::cluster_1d;
 use ecap_scene::case::Band;
 use ecap_scene::{Die, Frame};
@@ -20,7 +20,7 @@ pub struct Inhomogeneity {
 }
 
 /// Inhomogeneity index (SPEC §5.8). The *steady zone* is the material initially `band`
-/// above the lower face (`lower_face_y`) that is now past the corner ([`past_corner`]).
+/// above the lower face (`lower_face_y`) that is now in the exit channel ([`in_exit_channel`]).
 /// Its points are grouped into *columns* across the width by reference `x` (clustered with
 /// gap `column_gap_mm`; more than 64 clusters are binned into 20 equal bins); the profile
 /// is each column's volume-weighted mean PEEQ. `index = (max - min) / eps_avg` with
@@ -38,7 +38,7 @@ pub fn inhomogeneity(
     let sel: Vec<usize> = (0..pts.len().min(pts.reference.len()).min(pts.eps_p.len()))
         .filter(|&i| {
             let h = pts.reference[i][1] - lower_face_y;
-            h >= band.from_mm && h <= band.to_mm && past_corner(die, pts.position[i])
+            h >= band.from_mm && h <= band.to_mm && in_exit_channel(die, pts.position[i])
         })
         .collect();
     let xs: Vec<f64> = sel.iter().map(|&i| pts.reference[i][0]).collect();

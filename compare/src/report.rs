@@ -298,7 +298,7 @@ fn markdown(case: &Case, sph: &RunResult, fem: &RunResult, cmp: &Comparison) -> 
     row(
         "steady zone (shear angle, inhomogeneity)",
         format!(
-            "{} – {} mm above the lower face, past the corner",
+            "{} – {} mm above the lower face, in the exit channel",
             cmp.settings.steady.from_mm, cmp.settings.steady.to_mm
         ),
     );

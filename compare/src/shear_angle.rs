@@ -1,6 +1,6 @@
 //! Shear angle of initially horizontal material lines in the exit channel (SPEC §5.6).
 
-use crate::abcd::past_corner;
+use crate::abcd::in_exit_channel;
 use crate::geometry::{cluster_1d, dot, fit_line};
 use ecap_scene::case::Band;
 use ecap_scene::{Die, Frame};
@@ -31,8 +31,8 @@ pub struct ShearAngle {
 /// Shear angle (SPEC §5.6). *Rows* are the points sharing one reference height (reference
 /// `y` clustered with gap `row_gap_mm`); a row counts when its height above the lower face
 /// `lower_face_y` lies in `band`, it has at least three points, and all of them are in the
-/// exit channel: past the corner's shear plane (the line from the inner to the sharp outer
-/// corner, [`past_corner`]), where simple shear has done its work. Each row's current
+/// exit channel ([`in_exit_channel`]: ahead of the inner corner, past the whole deformation
+/// zone even when a corner gap widens it). Each row's current
 /// positions get a total-least-squares line; its angle to the exit axis `e` is
 /// `acos |d · e|` (0–90°). The result is the mean over the rows; `None` without a row.
 pub fn shear_angle(
@@ -52,7 +52,7 @@ pub fn shear_angle(
             continue;
         }
         let cur: Vec<_> = row.iter().filter_map(|&i| pts.position.get(i).copied()).collect();
-        if cur.len() != row.len() || cur.iter().any(|p| !past_corner(die, *p)) {
+        if cur.len() != row.len() || cur.iter().any(|p| !in_exit_channel(die, *p)) {
             continue;
         }
         let Some((_, d)) = fit_line(&cur) else { continue };

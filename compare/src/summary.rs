@@ -270,18 +270,25 @@ pub fn compare_runs(case: &Case, sph: &RunResult, fem: &RunResult) -> Comparison
 
     // Energy balance: p W = W ∫ sigma_y d eps = W (sigma_y0 eps + H eps² / 2) with Iwahashi's
     // eps; for psi = 0, H = 0 this is the slip-line 2k W (SPEC §5.7).
-    let eps = iwahashi1996::iwahashi_strain(phi, psi);
-    let force_estimate = scene.die.width * (mat.yield_stress * eps + 0.5 * mat.hardening_modulus * eps * eps);
+    let energy = |psi: f64| {
+        let eps = iwahashi1996::iwahashi_strain(phi, psi);
+        scene.die.width * (mat.yield_stress * eps + 0.5 * mat.hardening_modulus * eps * eps)
+    };
+    let force_estimate = energy(psi);
     put(
         "mean_force_n_per_mm",
         ms.mean_force_n_per_mm,
         mf.mean_force_n_per_mm,
         rel(ms.mean_force_n_per_mm, mf.mean_force_n_per_mm, comparable),
         Some(force_estimate),
-        vec![(
-            "slip_line_n_per_mm",
-            json!(iwahashi1996::slip_line_pressure(mat.yield_stress) * scene.die.width),
-        )],
+        vec![
+            (
+                "slip_line_n_per_mm",
+                json!(iwahashi1996::slip_line_pressure(mat.yield_stress) * scene.die.width),
+            ),
+            ("energy_balance_at_psi_eff_sph", json!(ms.psi_eff_deg.map(|p| energy(p.to_radians())))),
+            ("energy_balance_at_psi_eff_fem", json!(mf.psi_eff_deg.map(|p| energy(p.to_radians())))),
+        ],
     );
 
     let inh = |m: &MethodMetrics| m.inhomogeneity.as_ref().map(|i| i.index);

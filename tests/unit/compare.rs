@@ -317,7 +317,7 @@ fn simple_shear_gamma_gives_the_shear_angle_atan_one_over_gamma() {
                 "{method} gamma {gamma}: {} vs {expected}",
                 s.angle_deg
             );
-            assert!(s.rows.len() >= 20, "rows {}", s.rows.len());
+            assert!(s.rows.len() >= 15, "rows {}", s.rows.len());
         }
     }
     // gamma = 2 is the psi = 0 die: 26.57° (Zhu & Lowe).
@@ -360,7 +360,8 @@ fn inhomogeneity_of_a_linear_profile() {
         let (p, e) = seg(r, s);
         (p, e * (1.0 + 0.2 * (r[0] + W) / W))
     };
-    let r = result(Method::Sph, &lat, &[40.0], 40.0, &map, &const_force);
+    // At 45 mm of stroke the whole band (15-30 mm) is in the exit channel.
+    let r = result(Method::Sph, &lat, &[45.0], 45.0, &map, &const_force);
     let m = method_metrics(&settings, &r);
     let inh = m.inhomogeneity.expect("profile");
     assert_eq!(inh.profile.len(), 20);
