@@ -104,6 +104,7 @@ fn fem_patch_test_constant_stress_small_and_large_strain() {
                 }
             }
             assert!(worst < 1e-10, "{element:?} {name} strain: stress deviates by {worst:.2e} (relative)");
+            eprintln!("patch {element:?} {name}: max relative stress deviation {worst:.2e}");
         }
     }
 }
@@ -157,6 +158,7 @@ fn fem_locking_cantilever_fbar_converges_q4_locks() {
         );
     }
     let q4 = cantilever_tip(Element::Q4, 8);
+    eprintln!("cantilever: reference {reference:.5e}, F-bar ny=1,2,4,8 {fbar:?}, Q4 ny=8 {q4:.5e}");
     assert!(q4 < 0.1 * reference, "plain Q4 should lock at nu = 0.4999: tip {q4:.3e} vs {reference:.3e}");
 }
 
@@ -217,9 +219,13 @@ fn fem_plane_strain_compression_plateau_and_hardening() {
         let mat = copper(0.0);
         let hist = compress(nx, wall, mat, 40, 0.3 * if nx == 1 { 1.0 } else { 2.0 });
         let (eps, s, _, _) = &hist[hist.len() - 1];
+        let plateau_found = s[0];
+        // 1e-4 for the homogeneous element; 2e-3 on the block, whose penalty wall lets the
+        // corner nodes penetrate less than the inner ones (slightly inhomogeneous).
+        let tol = if wall { 2e-3 } else { 1e-4 };
         for v in s {
             assert!(
-                (v - plateau).abs() < 2e-3 * plateau,
+                (v - plateau).abs() < tol * plateau,
                 "{nx}x{nx}: plateau {v:.3} vs {plateau:.3} at eps {eps:.3}"
             );
         }
@@ -237,6 +243,12 @@ fn fem_plane_strain_compression_plateau_and_hardening() {
             assert!((s[0] - expect).abs() < 1e-3 * expect, "{nx}x{nx}: {:.3} vs {expect:.3}", s[0]);
         }
         let slope = (s2[0] - s1[0]) / (e2 - e1);
+        eprintln!(
+            "compression {nx}x{nx}: plateau tau_yy {plateau_found:.3} (expect {plateau:.3}), E' {:.0} \
+             (expect {ep:.0}), hardening slope {slope:.1} (4H/3 = {:.1})",
+            s0[0] / e0,
+            4.0 * h / 3.0
+        );
         assert!(
             (slope - 4.0 * h / 3.0).abs() < 0.03 * 4.0 * h / 3.0,
             "hardening slope {slope:.1} vs {:.1}",
@@ -378,6 +390,7 @@ fn fem_contact_inclined_wall_equilibrium_and_penetration() {
     // Penetration: the penalty k = 10 E/h gives d ~ p h / (10 E), about 4e-4 h at yield.
     let h = 0.5;
     let pen = reports.last().unwrap().max_penetration;
+    eprintln!("wedge: P {p:.2} N/mm, incline {incline:?}, wall {wall:?}, penetration {pen:.3e} mm");
     assert!(pen > 0.0 && pen < 1e-3 * h, "penetration {pen:.3e} mm, tolerance {:.3e} mm", 1e-3 * h);
 }
 
@@ -395,12 +408,16 @@ fn fem_newton_converges_quadratically_with_plasticity_and_contact() {
             }
         }
     }
-    for rep in &reports {
-        eprintln!("{:?}", rep.residuals);
-    }
     assert!(!rates.is_empty(), "no iterates in the asymptotic range");
     let mean = rates.iter().sum::<f64>() / rates.len() as f64;
     let min = rates.iter().cloned().fold(f64::INFINITY, f64::min);
+    eprintln!(
+        "Newton: log r_k+1 / log r_k over {} asymptotic pairs: mean {mean:.2}, min {min:.2}",
+        rates.len()
+    );
+    for rep in &reports {
+        eprintln!("  residuals {:?}", rep.residuals.iter().map(|r| format!("{r:.1e}")).collect::<Vec<_>>());
+    }
     assert!(
         (1.7..=2.6).contains(&mean) && min > 1.4,
         "log r_k+1 / log r_k: mean {mean:.2}, min {min:.2}, all {rates:.2?}"
@@ -435,6 +452,10 @@ fn fem_ecap_psi45_coarse_full_stroke() {
     let eps = (2.0 / half.tan() + 45f64.to_radians() / half.sin()) / 3f64.sqrt();
     let estimate = 400.0 * eps * 12.5;
     let mean = r.summary().mean_force_n_per_mm.unwrap();
+    eprintln!(
+        "psi45 0.625 mm: {} increments, {} iterations, {:.1} s, mean force {mean:.0} N/mm (estimate {estimate:.0})",
+        r.cost.steps, r.cost.iterations, r.cost.wall_s
+    );
     assert!((0.8..=1.02).contains(&(mean / estimate)), "mean force {mean:.0} N/mm vs estimate {estimate:.0}");
     // No node left the die beyond the penetration tolerance.
     let f = r.final_frame().unwrap();
