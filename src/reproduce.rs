@@ -543,7 +543,7 @@ pub fn rows(ctx: &Ctx) -> Vec<Row> {
             "Both of our methods share the die, the contact is frictionless in both, and the tip is measured by \
              the same code on the SPH particles of the first row and the FEM nodes of the lower edge: {} at {res}.",
             match rd {
-                Some(x) if x.abs() <= 0.25 => "the two methods agree as closely as the paper's did (or closer)",
+                Some(x) if x.abs() <= paper::TIP_REL_DIFF => "the two methods agree as closely as the paper's did (or closer)",
                 Some(_) => "the methods disagree more than the paper's; SPH particle centres sit half a spacing \
                             inside the surface and the penalty wall holds them about dx away, which shortens or \
                             widens the SPH tip by a spacing",
@@ -562,10 +562,13 @@ pub fn rows(ctx: &Ctx) -> Vec<Row> {
         paper: (None, None),
         paper_text: "qualitative: \"good agreement\"; SPH higher at the lower and upper edges".into(),
         digits: 3,
-        why: "Sampled on one grid inside both deformed billets; most of the difference sits in the thin \
-              layers along the walls, the piston and the front end, where the paper also saw SPH higher \
-              (contact treatment: SPH wall penalty acting over a spacing, FEM node-to-surface)."
-            .into(),
+        why: format!(
+            "Sampled on one grid inside both deformed billets (max |Δ| {}). The difference map below shows \
+             where it sits: at the front end's contacts with the upper and lower walls, where SPH has local PEEQ \
+             peaks; the paper too saw SPH higher at the lower and upper edges and put it down to the contact \
+             treatment (here: SPH wall penalty acting over a spacing, FEM node-to-surface penalty).",
+            f(ctx.psi45.cmp.field.as_ref().map(|d| d.max_abs), 2)
+        ),
     });
 
     // Table 1.
@@ -804,10 +807,12 @@ pub fn rows(ctx: &Ctx) -> Vec<Row> {
             };
             format!(
                 "The paper's Fig. 8 has no numbers we can read; the slip-line field of a frictionless sharp die \
-                 is the analytical steady value. SPH is {}, FEM {}; SPH's contact holds the particles about a \
-                 spacing off the walls, which effectively narrows the channel and rounds the corner.",
+                 is the analytical steady value. SPH is {}, FEM {}; their ABCD strains are {} / {} from \
+                 Iwahashi's, and the energy balance (section 4) ties the force to the strain.",
                 word(f0.0),
-                word(f0.1)
+                word(f0.1),
+                pct(rel(a0.0, Some(e0))),
+                pct(rel(a0.1, Some(e0)))
             )
         },
     });
