@@ -81,8 +81,8 @@ pub fn run(
     };
     let stroke = scene.stroke;
     let max_step = settings.increment_ratio * h;
-    // The smallest increment: `max_cutbacks` halvings of the largest.
-    let min_step = max_step / 2f64.powi(settings.max_cutbacks.min(60) as i32);
+    // Floor on the increment so a stalled run ends instead of crawling.
+    let min_step = 1e-6 * max_step;
     let frame_strokes: Vec<f64> = scene.frames.iter().map(|f| f * stroke).collect();
     let mut frames = Vec::new();
     let mut history = vec![HistorySample::default()];
@@ -145,7 +145,8 @@ pub fn run(
                 );
             }
             Err(reason) => {
-                if cutbacks < settings.max_cutbacks && ds > min_step * (1.0 + 1e-9) {
+                // Up to `max_cutbacks` consecutive halvings of the failed increment.
+                if cutbacks < settings.max_cutbacks && ds > min_step {
                     cutbacks += 1;
                     step = (0.5 * ds).max(min_step);
                     continue;
