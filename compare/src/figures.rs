@@ -406,7 +406,8 @@ impl FrontEndFigure<'_> {
         }
         // The whole channel width over that stretch.
         let n = self.die.exit_cross();
-        for (s, c) in [(s_max - 1.2 * w, 0.0), (s_max - 1.2 * w, w), (s_max, 0.0), (s_max, w)] {
+        // Room below the outer wall (inside the die, where nothing else is drawn) for the legend.
+        for (s, c) in [(s_max - 1.2 * w, 0.0), (s_max - 1.2 * w, 1.3 * w), (s_max, 0.0), (s_max, 1.3 * w)] {
             let p = [s * e[0] + c * n[0], s * e[1] + c * n[1]];
             for k in 0..2 {
                 lo[k] = lo[k].min(p[k]);

@@ -7,7 +7,7 @@ use crate::effective_angle::{
 };
 use crate::homogeneity::{Inhomogeneity, inhomogeneity};
 use crate::shear_angle::{ShearAngle, shear_angle};
-use crate::tip_height::{Tip, TipSample, tip_height, tip_height_vs_stroke};
+use crate::tip_height::{Tip, TipSample, outline_tip_height, tip_height, tip_height_vs_stroke};
 use ecap_scene::case::Band;
 use ecap_scene::{Case, Die, Discretisation, Method, RunResult, Status, Vec2};
 use serde::{Deserialize, Serialize};
@@ -92,6 +92,8 @@ pub struct MethodMetrics {
     pub boundary: Vec<Vec2>,
     /// Tip (SPEC §5.1).
     pub tip: Option<Tip>,
+    /// The same definition on the whole deformed outline (a cross-check, not SPEC §5.1).
+    pub outline_tip: Option<Tip>,
     /// Tip height in every frame.
     pub tip_vs_stroke: Vec<TipSample>,
     /// ABCD band strain (SPEC §5.3).
@@ -128,6 +130,7 @@ pub fn method_metrics(settings: &MetricSettings, result: &RunResult) -> MethodMe
         status: result.status,
         final_stroke_mm: frame.map(|f| f.stroke_mm),
         tip: tip_height(&leading_face, die, settings.tip_tolerance_mm),
+        outline_tip: outline_tip_height(&boundary, die, settings.tip_tolerance_mm),
         tip_vs_stroke: tip_height_vs_stroke(result, die, settings.tip_tolerance_mm),
         abcd: frame.zip(settings.abcd).and_then(|(f, b)| abcd_strain(f, b, settings.lower_face_y, die)),
         psi_eff_deg: corner.as_ref().map(|c| effective_outer_angle(c, die).to_degrees()),

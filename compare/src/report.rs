@@ -164,7 +164,7 @@ fn write_figures(
         die,
         tip_tolerance_mm: cmp.settings.tip_tolerance_mm,
         title: format!(
-            "{name}: front end at the end of the stroke, tip = face within {:.3} mm of its foremost point (cf. Fig. 3)",
+            "{name}: front end at the end of the stroke (cf. Fig. 3), tip tolerance {:.3} mm",
             cmp.settings.tip_tolerance_mm
         ),
     };

@@ -191,6 +191,8 @@ pub fn compare_runs(case: &Case, sph: &RunResult, fem: &RunResult) -> Comparison
             ("tip_tolerance_mm", json!(settings.tip_tolerance_mm)),
             ("foremost_sph_mm", json!(ms.tip.as_ref().map(|t| t.foremost_mm))),
             ("foremost_fem_mm", json!(mf.tip.as_ref().map(|t| t.foremost_mm))),
+            ("outline_tip_sph_mm", json!(ms.outline_tip.as_ref().map(|t| t.height_mm))),
+            ("outline_tip_fem_mm", json!(mf.outline_tip.as_ref().map(|t| t.height_mm))),
         ],
     );
 

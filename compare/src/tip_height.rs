@@ -88,3 +88,16 @@ pub fn tip_height_vs_stroke(result: &RunResult, die: &Die, tolerance_mm: f64) ->
         })
         .collect()
 }
+
+/// [`tip_height`] of a closed outline (the deformed boundary loop): the loop is opened
+/// opposite its foremost point, so the tip may span the loop's start. A cross-check of
+/// the leading-face definition: it measures the front of the whole billet, whichever
+/// material forms it.
+pub fn outline_tip_height(outline: &[Vec2], die: &Die, tolerance_mm: f64) -> Option<Tip> {
+    let e = die.exit_axis();
+    let (k, _) = outline.iter().enumerate().max_by(|a, b| dot(*a.1, e).total_cmp(&dot(*b.1, e)))?;
+    let n = outline.len();
+    let start = (k + n - n / 2) % n;
+    let opened: Vec<Vec2> = (0..n).map(|i| outline[(start + i) % n]).collect();
+    tip_height(&opened, die, tolerance_mm)
+}

@@ -611,3 +611,13 @@ fn figure_lines_are_clipped_to_the_chart_and_circles_fit_exactly() {
     let (c, r) = ecap_compare::geometry::fit_circle(&pts).expect("circle");
     assert!((c[0] - 1.0).abs() < 1e-9 && (c[1] + 3.0).abs() < 1e-9 && (r - 2.0).abs() < 1e-9, "{c:?} {r}");
 }
+
+#[test]
+fn outline_tip_spans_the_loop_start() {
+    // A closed rectangle 10 x 12.5 in the exit channel whose loop starts on its front face:
+    // the whole front (12.5 mm) lies within the tolerance of the foremost point.
+    let c = case("fagan2012-psi45");
+    let rect = [[35.0, -6.0], [35.0, 0.0], [25.0, 0.0], [25.0, -W], [35.0, -W]];
+    let tip = ecap_compare::tip_height::outline_tip_height(&rect, &c.scene.die, 0.625).expect("tip");
+    assert!((tip.height_mm - W).abs() < 1e-12, "{tip:?}");
+}
