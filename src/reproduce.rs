@@ -1291,7 +1291,7 @@ fn write_figures(ctx: &Ctx, reports: &Path, dir: &Path) -> Result<Figures> {
         "fig9",
         "fig9_corner_velocity".to_string(),
         format!(
-            "Fig. 9 redone: the outer corner of the sharp die, material speed over the piston speed (white: the piston speed; magenta: |v| < {:.0} % of it, 'barely moves', none in these frames unless visible), with velocity arrows; top two rows psi = 0, H = 0 at 50 % and 100 % of the stroke, bottom row H = 1.86 GPa.",
+            "Fig. 9 redone: the outer corner of the sharp die, material speed over the piston speed (white: the piston speed; magenta, where present: |v| < {:.0} % of it, 'barely moves'), with velocity arrows; top two rows psi = 0, H = 0 at 50 % and 100 % of the stroke, bottom row H = 1.86 GPa.",
             100.0 * SLOW
         ),
     ));
@@ -1614,6 +1614,31 @@ fn markdown(ctx: &Ctx, figs: &Figures, wall_s: f64) -> String {
         verdict(ctx.hard, &ctx.extra[2][0], Method::Sph),
         verdict(ctx.hard, &ctx.extra[2][1], Method::Fem)
     );
+    let dip = |r: &RunResult| -> Option<f64> {
+        let mean = ecap_scene::result::mean_force(&r.history, r.stroke_mm)?;
+        let h: Vec<_> = r.history.iter().filter(|s| s.stroke_mm >= 0.5 * r.stroke_mm).collect();
+        let smooth = h.iter().map(|s| {
+            let w: Vec<f64> = h
+                .iter()
+                .filter(|t| (t.stroke_mm - s.stroke_mm).abs() <= 0.5)
+                .map(|t| t.force_n_per_mm)
+                .collect();
+            w.iter().sum::<f64>() / w.len().max(1) as f64
+        });
+        smooth.fold(None, |m: Option<f64>, v| Some(m.map_or(v, |m| m.min(v)))).map(|lo| 1.0 - lo / mean)
+    };
+    let _ = writeln!(
+        md,
+        "The force curves of Fig. 8 show {}: over the second half of the stroke the force averaged over 1 mm of \
+         travel falls at most {} (SPH) / {} (FEM) below its mean.\n",
+        if dip(&ctx.psi0.sph).zip(dip(&ctx.psi0.fem)).is_some_and(|(a, b)| a < 0.1 && b < 0.1) {
+            "no dip at psi = 0 like the paper's"
+        } else {
+            "a dip at psi = 0"
+        },
+        pct(dip(&ctx.psi0.sph)).replace('+', ""),
+        pct(dip(&ctx.psi0.fem)).replace('+', "")
+    );
     fig_md(&mut md, figs, "fig9");
 
     // 4. Energy balance.
@@ -1661,8 +1686,21 @@ fn markdown(ctx: &Ctx, figs: &Figures, wall_s: f64) -> String {
          20–40 mm above it, whose strain is similar in steady state but not equal), elastic energy is stored in \
          the billet and SPH adds artificial-viscosity heating and a little kinetic energy, and the SPH force is \
          noisy. A ratio within about 10 % of 1 says the force and the strain field are consistent; the plastic \
-         share says how much of the piston's work each solver dissipates plastically.\n\n",
+         share says how much of the piston's work each solver dissipates plastically.",
     );
+    let hard_ratio = |mi: usize| {
+        let e = &ctx.extra[2][mi];
+        force(ctx.hard, METHODS[mi]).zip(e.band).map(|(fm, b)| fm / (ctx.hard.case.scene.die.width * b.1))
+    };
+    if [0, 1].iter().any(|&mi| hard_ratio(mi).is_some_and(|r| (r - 1.0).abs() > 0.1)) {
+        md.push_str(
+            " With hardening the balance holds less well from the band alone: the strain varies across the \
+             width (Fig. 4) and w_p weights large strains quadratically, and the flow stress keeps rising, so \
+             the ABCD band is a poorer stand-in for the material crossing the corner in the window; the history \
+             check (plastic share near 1) shows that the piston's work still goes into plastic flow.",
+        );
+    }
+    md.push_str("\n\n");
 
     // 5. Runs and cost.
     md.push_str("## 5. Runs, cost and wall time\n\n");
@@ -1703,6 +1741,40 @@ fn markdown(ctx: &Ctx, figs: &Figures, wall_s: f64) -> String {
         ctx.psi45.sph.cost.threads,
         wall_s
     );
+    {
+        let rates: Vec<f64> = ctx
+            .cases()
+            .iter()
+            .map(|c| &c.sph)
+            .filter(|r| r.cost.wall_s > 0.0 && r.status == Status::Completed)
+            .map(|r| r.cost.points as f64 * r.cost.steps as f64 / r.cost.wall_s)
+            .collect();
+        if !rates.is_empty() {
+            let rate = rates.iter().sum::<f64>() / rates.len() as f64;
+            let case = &ctx.psi45.case;
+            let (paper, now) = (case.resolution(ResolutionName::Paper), ctx.psi45.sph.resolution_mm);
+            let n = (case.scene.billet_width / paper.sph_spacing_mm).round()
+                * (case.scene.billet_length / paper.sph_spacing_mm).round();
+            let steps = ctx.psi45.sph.cost.steps as f64 * now / paper.sph_spacing_mm;
+            let _ = writeln!(
+                md,
+                "SPH ran at {:.2} M particle-steps/s on average here. At the paper's spacing ({} mm: {:.0} particles, \
+                 ≈ {:.0} steps, the time step scaling with the spacing) one SPH run would take ≈ {:.0} min at that \
+                 rate, ≈ {:.0} min for the three cases{}.\n",
+                rate / 1e6,
+                paper.sph_spacing_mm,
+                n,
+                steps,
+                n * steps / rate / 60.0,
+                3.0 * n * steps / rate / 60.0,
+                if ctx.resolution == ResolutionName::Coarse {
+                    " — which is why this report is at the coarse resolution"
+                } else {
+                    ""
+                }
+            );
+        }
+    }
     md.push_str(
         "## Files\n\n- `numbers.csv`: the paper-against-ours table, machine-readable.\n- `fig*.png`: the \
          figures.\n- Per case: `reports/<case>/report.md`, `summary.json`, CSV tables and figures.\n",
