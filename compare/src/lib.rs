@@ -1,7 +1,12 @@
 //! Metrics, figures, report and CI gate comparing an SPH and an FEM ECAP result (SPEC §5).
 //!
 //! Entry points: [`report::write_report`] (compute every metric, write the report folder,
-//! return the [`ComparisonSummary`]) and [`gate::gate`] (the CI verdict from a summary).
+//! return the [`ComparisonSummary`]), [`gate::gate`] (the CI verdict from a summary),
+//! [`summary::compare_runs`] (metrics without files) and [`vtk::write_vtu`] (one frame for
+//! ParaView). One module per metric: [`tip_height`], [`field`], [`abcd`],
+//! [`effective_angle`] (psi_eff, circle fit, corner gap), [`shear_angle`], [`homogeneity`];
+//! the mean force is `ecap_scene::result::mean_force`. The report folder and `summary.json`
+//! are documented in `compare/README.md`.
 
 pub mod abcd;
 pub mod atomic;

@@ -37,8 +37,12 @@ pub fn write_report(
     crate::tables::write_leading_faces(&out_dir.join("leading_face.csv"), &[&cmp.sph, &cmp.fem])?;
     crate::tables::write_tip_vs_stroke(&out_dir.join("tip_height_vs_stroke.csv"), &[&cmp.sph, &cmp.fem])?;
     for r in [sph, fem] {
-        if let Some(f) = r.final_frame().filter(|f| !f.points.is_empty()) {
-            crate::vtk::write_vtu(&out_dir.join(format!("{}_final.vtu", r.method.name())), r, f)?;
+        let path = out_dir.join(format!("{}_final.vtu", r.method.name()));
+        match r.final_frame().filter(|f| !f.points.is_empty()) {
+            Some(f) => crate::vtk::write_vtu(&path, r, f)?,
+            // No state to show: drop a stale file of an earlier report.
+            None if path.exists() => std::fs::remove_file(&path).map_err(|e| CompareError::io(&path, e))?,
+            None => {}
         }
     }
     let json = serde_json::to_string_pretty(&cmp.summary)?;
