@@ -3,7 +3,22 @@
 //! `dx` (mm), `speed` (mm/s), `threads`, `eps` (artificial stress), `alpha`, `beta`, `xsph`,
 //! `cfl`, `k` (h/dx), `kernel` (`cubic` or `wendland`), `contact`, `stroke` (mm).
 
-use ecap_scene::{Quiet, ResolutionName, resolve_case};
+use ecap_scene::{Progress, ResolutionName, resolve_case};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// Prints the stroke reached to stderr every 50th update.
+struct Print(AtomicU64, std::time::Instant);
+
+impl Progress for Print {
+    fn update(&self, reached_mm: f64, total_mm: f64, message: &str) {
+        if self.0.fetch_add(1, Ordering::Relaxed) % 50 == 0 {
+            eprintln!(
+                "{:8.1} s  {reached_mm:7.3} / {total_mm} mm  {message}",
+                self.1.elapsed().as_secs_f64()
+            );
+        }
+    }
+}
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -37,7 +52,16 @@ fn main() {
         }
     }
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-    let res = pool.install(|| ecap_sph::run(&scene, &settings, &case.file.name, &Quiet)).unwrap();
+    let res = pool
+        .install(|| {
+            ecap_sph::run(
+                &scene,
+                &settings,
+                &case.file.name,
+                &Print(AtomicU64::new(0), std::time::Instant::now()),
+            )
+        })
+        .unwrap();
     let s = res.summary();
     println!("{}", serde_json::to_string_pretty(&s).unwrap());
     for h in res.history.iter().step_by(40) {

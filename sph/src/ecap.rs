@@ -103,7 +103,7 @@ pub fn run(
             next_frame += 1;
         }
         if sim.steps() % PROGRESS_EVERY == 0 {
-            progress.update(travel, stroke, &format!("step {} dt {:.2e} s", sim.steps(), sim.stable_dt()));
+            progress.update(travel, stroke, "pressing");
         }
         output_s += t_out.elapsed().as_secs_f64();
     }

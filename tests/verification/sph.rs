@@ -322,29 +322,29 @@ fn sph_plane_strain_compression_hardening() {
 // ---------------------------------------------------------------------------------------
 // ECAP.
 
-/// Test spacing of the ECAP stroke, mm: at the quasi-static speed below, the case's coarse
-/// 0.625 mm takes ~5 min on two cores and 1.0 mm ~1 min, so the default test runs at
-/// 1.25 mm (10 x 48 particles); `sph_ecap_psi45_case_coarse_full_stroke` (ignored) runs
-/// the case's own coarse spacing.
-const ECAP_TEST_SPACING_MM: f64 = 1.25;
+/// Spacing of the default ECAP test, mm (the case's coarse 0.625 mm takes ~1 min at the
+/// case speed and ~5 min at the quasi-static speed on two idle cores; 1.0 mm, 780
+/// particles, a quarter of that).
+const ECAP_TEST_SPACING_MM: f64 = 1.0;
 
 /// Spacing of the short thread-count comparison, mm.
 const THREADS_TEST_SPACING_MM: f64 = 1.0;
 
-/// Piston speed of the ECAP test, mm/s. The kinetic energy includes the billet's rigid
-/// translation 0.5 M v², so the kinetic/plastic-work criterion (from 1 % of the final
-/// plastic work) needs v below about 3 m/s.
-const ECAP_TEST_SPEED_MM_S: f64 = 2500.0;
+/// Piston speed at which the kinetic/plastic-work criterion holds, mm/s. The kinetic energy
+/// includes the billet's rigid translation 0.5 M v² (335 N mm/mm at 10 m/s), and the
+/// criterion starts at 1 % of the final plastic work (~1.3e3 N mm/mm), so it needs
+/// v below about 3 m/s; measured: 0.23 at 10 m/s, 0.015 at 2.5 m/s (1.0 mm spacing).
+const QUASI_STATIC_SPEED_MM_S: f64 = 2500.0;
 
-/// The psi = 45° bundled case presses its full stroke at spacing `dx`: completed, no
-/// particle centre outside the die at any frame, kinetic energy under 2 % of the plastic
-/// work, and the leading face has left the entry channel.
-fn ecap_full_stroke(dx: f64) {
+/// The psi = 45° bundled case presses its full stroke at spacing `dx` and piston speed
+/// `speed` (mm/s): completed, no particle centre outside the die at any frame, and the
+/// leading face has left the entry channel. Returns the max kinetic/plastic-work ratio.
+fn ecap_full_stroke(dx: f64, speed: f64) -> f64 {
     let case = resolve_case("fagan2012-psi45").unwrap();
     let mut settings = case.sph_settings(ResolutionName::Coarse);
     settings.spacing_mm = dx;
     let mut scene = case.scene.clone();
-    scene.piston_speed = ECAP_TEST_SPEED_MM_S;
+    scene.piston_speed = speed;
     let res = ecap_sph::run(&scene, &settings, &case.file.name, &Quiet).unwrap();
     assert_eq!(res.status, Status::Completed, "{}", res.reason);
     assert!((res.stroke_reached_mm - scene.stroke).abs() < 1e-9);
@@ -360,18 +360,15 @@ fn ecap_full_stroke(dx: f64) {
     }
     let summary = res.summary();
     let ratio = summary.max_kinetic_over_plastic_work.unwrap();
-    eprintln!(
-        "ECAP psi45 dx {dx} mm: {} steps, {:.1} s, max KE/Wp {:.4}, mean force {:.0} N/mm",
-        res.cost.steps,
-        res.cost.wall_s,
-        ratio,
-        summary.mean_force_n_per_mm.unwrap_or(f64::NAN)
-    );
-    assert!(ratio < 0.02, "kinetic/plastic work {ratio:.4} >= 2 %");
     let last = res.history.last().unwrap();
     eprintln!(
-        "energy: plastic work {:.4e}, piston work {:.4e}, kinetic {:.4e} N mm/mm",
-        last.plastic_work, last.external_work, last.kinetic
+        "ECAP psi45 dx {dx} mm, {speed} mm/s: {} steps, {:.1} s, max KE/Wp {ratio:.4}, mean force {:.0} N/mm, \
+         plastic work {:.4e}, piston work {:.4e} N mm/mm",
+        res.cost.steps,
+        res.cost.wall_s,
+        summary.mean_force_n_per_mm.unwrap_or(f64::NAN),
+        last.plastic_work,
+        last.external_work
     );
     // The leading face is in the exit channel (x > 0) at the end of the stroke.
     let end = res.final_frame().unwrap();
@@ -381,18 +378,32 @@ fn ecap_full_stroke(dx: f64) {
             "leading-face particle {i} still in the entry channel"
         );
     }
+    ratio
 }
 
+/// The full stroke at the case's piston speed stays inside the die.
 #[test]
 fn sph_ecap_psi45_full_stroke() {
-    ecap_full_stroke(ECAP_TEST_SPACING_MM);
+    let case = resolve_case("fagan2012-psi45").unwrap();
+    ecap_full_stroke(ECAP_TEST_SPACING_MM, case.scene.piston_speed);
 }
 
+/// At the quasi-static speed the kinetic energy stays under 2 % of the plastic work.
 #[test]
-#[ignore = "about 5 minutes on two cores: the case's coarse spacing at the quasi-static speed"]
-fn sph_ecap_psi45_case_coarse_full_stroke() {
+#[ignore = "about 1-2 minutes on two idle cores (4x the steps of the case speed)"]
+fn sph_ecap_psi45_quasi_static() {
+    let ratio = ecap_full_stroke(ECAP_TEST_SPACING_MM, QUASI_STATIC_SPEED_MM_S);
+    assert!(ratio < 0.02, "kinetic/plastic work {ratio:.4} >= 2 %");
+}
+
+/// The case's own coarse spacing, quasi-static.
+#[test]
+#[ignore = "about 5 minutes on two idle cores"]
+fn sph_ecap_psi45_case_coarse_quasi_static() {
     let case = resolve_case("fagan2012-psi45").unwrap();
-    ecap_full_stroke(case.sph_settings(ResolutionName::Coarse).spacing_mm);
+    let ratio =
+        ecap_full_stroke(case.sph_settings(ResolutionName::Coarse).spacing_mm, QUASI_STATIC_SPEED_MM_S);
+    assert!(ratio < 0.02, "kinetic/plastic work {ratio:.4} >= 2 %");
 }
 
 /// Results do not depend on the thread count: a short ECAP run (1 mm spacing, 2 mm of
