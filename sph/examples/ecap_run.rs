@@ -11,7 +11,7 @@ struct Print(AtomicU64, std::time::Instant);
 
 impl Progress for Print {
     fn update(&self, reached_mm: f64, total_mm: f64, message: &str) {
-        if self.0.fetch_add(1, Ordering::Relaxed) % 50 == 0 {
+        if self.0.fetch_add(1, Ordering::Relaxed).is_multiple_of(50) {
             eprintln!(
                 "{:8.1} s  {reached_mm:7.3} / {total_mm} mm  {message}",
                 self.1.elapsed().as_secs_f64()
