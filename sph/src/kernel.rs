@@ -66,6 +66,30 @@ impl SmoothingKernel {
         }
     }
 
+    /// Whether this is the Wendland C2 kernel (for [`SmoothingKernel::eval_in_support`]).
+    pub fn is_wendland(&self) -> bool {
+        self.kind == Kernel::WendlandC2
+    }
+
+    /// `(W(r), W'(r)/r)` for `r < 2h`, the kernel kind fixed at compile time (`WENDLAND`
+    /// must match [`SmoothingKernel::is_wendland`]); the hot-loop form of [`SmoothingKernel::eval`].
+    #[inline(always)]
+    pub fn eval_in_support<const WENDLAND: bool>(&self, r: f64) -> (f64, f64) {
+        let q = r * self.inv_h;
+        let n = self.norm;
+        let g = n * self.inv_h * self.inv_h;
+        if WENDLAND {
+            let t = 1.0 - 0.5 * q;
+            let t3 = t * t * t;
+            (n * t3 * t * (2.0 * q + 1.0), -5.0 * g * t3)
+        } else if q < 1.0 {
+            (n * (1.0 - 1.5 * q * q + 0.75 * q * q * q), g * (-3.0 + 2.25 * q))
+        } else {
+            let t = 2.0 - q;
+            (n * 0.25 * t * t * t, -g * 0.75 * t * t / q)
+        }
+    }
+
     /// `W(r)` alone.
     pub fn value(&self, r: f64) -> f64 {
         self.eval(r).0
@@ -91,6 +115,12 @@ mod tests {
                 let fd = (k.value(r + eps) - k.value(r - eps)) / (2.0 * eps);
                 let (_, g) = k.eval(r);
                 assert!((fd - g * r).abs() < 1e-5 * k.value(0.0) / k.h(), "{kind:?} r={r}");
+                let fast = if k.is_wendland() {
+                    k.eval_in_support::<true>(r)
+                } else {
+                    k.eval_in_support::<false>(r)
+                };
+                assert_eq!(fast, k.eval(r));
             }
             assert!((integral - 1.0).abs() < 1e-6, "{kind:?}: {integral}");
             assert_eq!(k.eval(k.support()), (0.0, 0.0));

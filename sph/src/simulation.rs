@@ -425,7 +425,11 @@ impl Simulation {
         let nl = &self.neighbours;
         let rates = if predicted { &mut self.k2 } else { &mut self.k1 };
         rates.par_iter_mut().enumerate().with_min_len(256).for_each(|(a, out)| {
-            *out = pair_sums(&phys, nl.of(a), &prep[a], s[a], prep);
+            *out = if phys.kernel.is_wendland() {
+                pair_sums::<true>(&phys, nl.of(a), &prep[a], s[a], prep)
+            } else {
+                pair_sums::<false>(&phys, nl.of(a), &prep[a], s[a], prep)
+            };
         });
         let t2 = Instant::now();
         // Contact with the walls.
@@ -679,7 +683,13 @@ impl Simulation {
 
 /// The gather sums of particle `pa` (deviator `sa`) over its neighbours, and its stress rate.
 #[inline(always)]
-fn pair_sums(ph: &Physics, nbrs: &[u32], pa: &Prep, sa: [f64; 4], prep: &[Prep]) -> Rate {
+fn pair_sums<const WENDLAND: bool>(
+    ph: &Physics,
+    nbrs: &[u32],
+    pa: &Prep,
+    sa: [f64; 4],
+    prep: &[Prep],
+) -> Rate {
     let (xa, va, ra) = (pa.x, pa.v, pa.rho);
     let h = ph.kernel.h();
     let support2 = 4.0 * h * h;
@@ -697,7 +707,7 @@ fn pair_sums(ph: &Physics, nbrs: &[u32], pa: &Prep, sa: [f64; 4], prep: &[Prep])
             continue;
         }
         let r = r2.sqrt();
-        let (w, g) = ph.kernel.eval(r);
+        let (w, g) = ph.kernel.eval_in_support::<WENDLAND>(r);
         let grad = [g * dx[0], g * dx[1]];
         let dv = [va[0] - pb.v[0], va[1] - pb.v[1]];
         let mb = pb.m;
