@@ -516,12 +516,10 @@ pub fn rows(ctx: &Ctx) -> Vec<Row> {
             if close { "Both within 15 % of the paper's." } else { "Not both within 15 % of the paper's." },
             if t.0.zip(t.1).is_some_and(|(a, b)| a < 2.0 * tol_tip && b < 2.0 * tol_tip) {
                 "In both our methods the leading face ends in a wedge whose apex, the face's inner end, is its \
-                 foremost point (Fig. 3 below), so the part within the tolerance is barely more than the band \
-                 itself; the blunt 2.6–3 mm front the paper shows does not form. A likely cause is the start: \
-                 our billet rests on the arc's upper end, 5.18 mm below the inner corner, so the lowest 5.18 mm \
-                 of its inner side enter the exit channel first and form the upper half of the front, while the \
-                 lower face turns only its lower half (a start with the lower face level with the inner corner \
-                 would make the whole face the front)."
+                 foremost point (Fig. 3 below); the upper half of the front is the billet's inner side face, \
+                 turned round the sharp inner corner. So the part within the tolerance is barely more than the \
+                 band itself, and the blunt 2.6–3 mm front the paper shows does not form; its text does not \
+                 say enough (start position, inner-corner radius, how the tip was read off) to tell why."
             } else {
                 "The front is blunt, as in the paper."
             },
