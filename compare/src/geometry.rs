@@ -2,25 +2,7 @@
 
 use ecap_scene::Vec2;
 
-/// `a - b`.
-pub fn sub(a: Vec2, b: Vec2) -> Vec2 {
-    [a[0] - b[0], a[1] - b[1]]
-}
-
-/// `a · b`.
-pub fn dot(a: Vec2, b: Vec2) -> f64 {
-    a[0] * b[0] + a[1] * b[1]
-}
-
-/// z-component of `a × b`.
-pub fn cross(a: Vec2, b: Vec2) -> f64 {
-    a[0] * b[1] - a[1] * b[0]
-}
-
-/// Euclidean length.
-pub fn norm(a: Vec2) -> f64 {
-    dot(a, a).sqrt()
-}
+pub use ecap_scene::vec2::{cross, dot, norm, sub};
 
 /// Signed area of a closed polygon (shoelace; positive when counter-clockwise), mm².
 pub fn signed_area(poly: &[Vec2]) -> f64 {
