@@ -4,4 +4,5 @@ mod verification {
     mod fem;
     mod reproduce;
     mod sph;
+    mod studies;
 }
