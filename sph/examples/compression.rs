@@ -1,7 +1,8 @@
 //! Plane-strain compression of a block between frictionless plates: mean axial stress,
 //! plastic-strain spread and velocity noise against travel.
 //! `--example compression -- [key=value ...]`: `dx`, `h` (hardening MPa), `eps`, `alpha`,
-//! `beta`, `k`, `cubic=1`, `xsph`, `cfl`, `speed` (mm/s), `contact`.
+//! `beta`, `k`, `cubic=1`, `xsph`, `cfl`, `speed` (mm/s), `contact`; with `MAP=1` in the
+//! environment it also prints a character map of the plastic strain.
 
 use ecap_scene::{Material, SphSettings};
 use ecap_sph::{Body, Motion, Setup, Simulation, Wall};
