@@ -795,8 +795,10 @@ pub fn check_settings(s: &SphSettings) -> Result<(), SphError> {
     if !(1.0..=2.5).contains(&s.smoothing_ratio) {
         return bad(&format!("smoothing_ratio {} outside [1, 2.5]", s.smoothing_ratio));
     }
-    if !(s.cfl > 0.0 && s.cfl <= 1.0) {
-        return bad(&format!("cfl {} outside (0, 1]", s.cfl));
+    // Up to 2, as the case schema allows: the stability study runs past the explicit
+    // limit on purpose, and the run then fails as unstable.
+    if !(s.cfl > 0.0 && s.cfl <= 2.0) {
+        return bad(&format!("cfl {} outside (0, 2]", s.cfl));
     }
     if !(s.viscosity_alpha >= 0.0 && s.viscosity_beta >= 0.0) {
         return bad("artificial viscosity coefficients must be non-negative");

@@ -74,8 +74,9 @@ fn stability_matrix_fails_sph_at_cfl_x4_and_completes_the_baseline() {
     assert_eq!(cfl4.run.status, Status::Failed, "CFL x4 must not complete");
     assert!(cfl4.stroke_fraction < 1.0);
     let reason = cfl4.run.reason.to_lowercase();
+    assert!(!reason.starts_with("rejected"), "CFL x4 must run and go unstable, not be refused: {reason}");
     assert!(
-        ["nan", "unstable", "escap", "outside", "kinetic", "blow"].iter().any(|w| reason.contains(w)),
+        ["nan", "unstable", "escap", "outside the die", "kinetic", "blow"].iter().any(|w| reason.contains(w)),
         "CFL x4 must fail by an instability, not `{}`",
         cfl4.run.reason
     );
