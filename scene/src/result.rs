@@ -236,7 +236,7 @@ impl RunResult {
             dofs: self.cost.dofs,
             threads: self.cost.threads,
             peak_memory_bytes: self.cost.peak_memory_bytes,
-            max_kinetic_over_plastic_work: max_kinetic_over_plastic_work(&self.history),
+            max_kinetic_over_plastic_work: max_kinetic_over_plastic_work(&self.history, self.stroke_mm),
             mean_force_n_per_mm: mean_force(&self.history, self.stroke_mm),
             stages_s: self.cost.stages.seconds.clone(),
         }
@@ -274,8 +274,8 @@ pub struct RunSummary {
     pub threads: usize,
     /// Peak resident memory, bytes.
     pub peak_memory_bytes: u64,
-    /// Largest kinetic energy over plastic work once plastic work exceeds 1 % of its final
-    /// value (null before any yielding).
+    /// Largest kinetic energy over plastic work in the second half of the stroke (null if
+    /// the run did not get there).
     pub max_kinetic_over_plastic_work: Option<f64>,
     /// Mean piston force over the second half of the stroke, N/mm (null if not reached).
     pub mean_force_n_per_mm: Option<f64>,
@@ -283,15 +283,13 @@ pub struct RunSummary {
     pub stages_s: std::collections::BTreeMap<String, f64>,
 }
 
-/// Largest kinetic/plastic-work ratio once plastic work exceeds 1 % of its final value.
-pub fn max_kinetic_over_plastic_work(history: &[HistorySample]) -> Option<f64> {
-    let last = history.last()?.plastic_work;
-    if last <= 0.0 {
-        return None;
-    }
+/// Largest kinetic energy over plastic work in the second half of the stroke (the window
+/// of the mean force: the steady pressing the quasi-static check is about; any ratio blows
+/// up at the first contact, where the plastic work is still zero). `None` before that.
+pub fn max_kinetic_over_plastic_work(history: &[HistorySample], stroke_mm: f64) -> Option<f64> {
     history
         .iter()
-        .filter(|s| s.plastic_work > 0.01 * last)
+        .filter(|s| s.stroke_mm >= 0.5 * stroke_mm && s.plastic_work > 0.0)
         .map(|s| s.kinetic / s.plastic_work)
         .fold(None, |m: Option<f64>, r| Some(m.map_or(r, |m| m.max(r))))
 }

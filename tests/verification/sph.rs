@@ -330,16 +330,14 @@ const ECAP_TEST_SPACING_MM: f64 = 1.0;
 /// Spacing of the short thread-count comparison, mm.
 const THREADS_TEST_SPACING_MM: f64 = 1.0;
 
-/// Piston speed at which the kinetic/plastic-work criterion holds, mm/s. The kinetic energy
-/// includes the billet's rigid translation 0.5 M v² (335 N mm/mm at 10 m/s), and the
-/// criterion starts at 1 % of the final plastic work (~1.3e3 N mm/mm), so it needs
-/// v below about 3 m/s; measured: 0.23 at 10 m/s, 0.015 at 2.5 m/s (1.0 mm spacing).
-const QUASI_STATIC_SPEED_MM_S: f64 = 2500.0;
+/// A quarter of the case's piston speed, for the speed-insensitivity check, mm/s.
+const SLOW_SPEED_MM_S: f64 = 2500.0;
 
 /// The psi = 45° bundled case presses its full stroke at spacing `dx` and piston speed
 /// `speed` (mm/s): completed, no particle centre outside the die at any frame, and the
-/// leading face has left the entry channel. Returns the max kinetic/plastic-work ratio.
-fn ecap_full_stroke(dx: f64, speed: f64) -> f64 {
+/// leading face has left the entry channel. Returns the max kinetic/plastic-work ratio and
+/// the mean force (N/mm).
+fn ecap_full_stroke(dx: f64, speed: f64) -> (f64, f64) {
     let case = resolve_case("fagan2012-psi45").unwrap();
     let mut settings = case.sph_settings(ResolutionName::Coarse);
     settings.spacing_mm = dx;
@@ -378,31 +376,40 @@ fn ecap_full_stroke(dx: f64, speed: f64) -> f64 {
             "leading-face particle {i} still in the entry channel"
         );
     }
-    ratio
+    (ratio, summary.mean_force_n_per_mm.unwrap())
 }
 
-/// The full stroke at the case's piston speed stays inside the die.
+/// The full stroke at the case's piston speed stays inside the die and is quasi-static:
+/// kinetic energy under 2 % of the plastic work over the second half of the stroke.
 #[test]
 fn sph_ecap_psi45_full_stroke() {
     let case = resolve_case("fagan2012-psi45").unwrap();
-    ecap_full_stroke(ECAP_TEST_SPACING_MM, case.scene.piston_speed);
-}
-
-/// At the quasi-static speed the kinetic energy stays under 2 % of the plastic work.
-#[test]
-#[ignore = "about 1-2 minutes on two idle cores (4x the steps of the case speed)"]
-fn sph_ecap_psi45_quasi_static() {
-    let ratio = ecap_full_stroke(ECAP_TEST_SPACING_MM, QUASI_STATIC_SPEED_MM_S);
+    let (ratio, _) = ecap_full_stroke(ECAP_TEST_SPACING_MM, case.scene.piston_speed);
     assert!(ratio < 0.02, "kinetic/plastic work {ratio:.4} >= 2 %");
 }
 
-/// The case's own coarse spacing, quasi-static.
+/// Quasi-static in the sense that matters: a quarter of the piston speed changes the mean
+/// force by less than 5 % (measured 3.6 % at 1.0 mm).
 #[test]
-#[ignore = "about 5 minutes on two idle cores"]
-fn sph_ecap_psi45_case_coarse_quasi_static() {
+#[ignore = "about 2 minutes on two idle cores (5x the steps of the case speed test)"]
+fn sph_ecap_force_insensitive_to_piston_speed() {
     let case = resolve_case("fagan2012-psi45").unwrap();
-    let ratio =
-        ecap_full_stroke(case.sph_settings(ResolutionName::Coarse).spacing_mm, QUASI_STATIC_SPEED_MM_S);
+    let (_, fast) = ecap_full_stroke(ECAP_TEST_SPACING_MM, case.scene.piston_speed);
+    let (ratio, slow) = ecap_full_stroke(ECAP_TEST_SPACING_MM, SLOW_SPEED_MM_S);
+    assert!(ratio < 0.02, "kinetic/plastic work {ratio:.4} >= 2 %");
+    assert!(
+        ((fast - slow) / slow).abs() < 0.05,
+        "mean force {fast:.0} at the case speed, {slow:.0} at a quarter"
+    );
+}
+
+/// The case's own coarse spacing at the case's speed.
+#[test]
+#[ignore = "about 1-3 minutes on two idle cores"]
+fn sph_ecap_psi45_case_coarse() {
+    let case = resolve_case("fagan2012-psi45").unwrap();
+    let (ratio, _) =
+        ecap_full_stroke(case.sph_settings(ResolutionName::Coarse).spacing_mm, case.scene.piston_speed);
     assert!(ratio < 0.02, "kinetic/plastic work {ratio:.4} >= 2 %");
 }
 
