@@ -28,13 +28,12 @@ fn e2s<E: std::fmt::Display>(e: E) -> String {
 pub fn render_png(dir: &Path, name: &str, fig: &impl Figure) -> Result<PathBuf> {
     ecap_compare::figures::register_font();
     let path = dir.join(format!("{name}.png"));
-    let tmp = ecap_compare::atomic::temp_path(&path);
-    {
-        let root = BitMapBackend::new(&tmp, fig.size()).into_drawing_area();
+    ecap_scene::io::write_atomic_with(&path, |tmp| -> Result<()> {
+        let root = BitMapBackend::new(tmp, fig.size()).into_drawing_area();
         fig.draw(&root).map_err(|m| anyhow::anyhow!("drawing {name}: {m}"))?;
-        root.present().map_err(|e| anyhow::anyhow!("writing {name}: {e}"))?;
-    }
-    std::fs::rename(&tmp, &path).with_context(|| format!("renaming into {}", path.display()))?;
+        root.present().map_err(|e| anyhow::anyhow!("writing {name}: {e}"))
+    })
+    .with_context(|| format!("writing {}", path.display()))?;
     Ok(path)
 }
 

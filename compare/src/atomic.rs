@@ -3,8 +3,6 @@
 use crate::error::CompareError;
 use std::path::Path;
 
-pub use ecap_scene::io::temp_path;
-
 /// Writes `bytes` to `path` atomically.
 pub fn write(path: &Path, bytes: &[u8]) -> Result<(), CompareError> {
     ecap_scene::io::write_atomic(path, bytes).map_err(|e| CompareError::io(path, e))
