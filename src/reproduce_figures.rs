@@ -37,25 +37,8 @@ pub fn render_png(dir: &Path, name: &str, fig: &impl Figure) -> Result<PathBuf> 
     Ok(path)
 }
 
-/// A colour scale with its own label (the bar's axis title).
-#[derive(Clone)]
-pub struct Scale {
-    /// Value at the low end.
-    pub min: f64,
-    /// Value at the high end.
-    pub max: f64,
-    /// The colour map on [0, 1].
-    pub map: fn(f64) -> RGBColor,
-    /// Label of the colour bar.
-    pub label: String,
-}
-
-impl Scale {
-    fn colour(&self, v: f64) -> RGBColor {
-        let span = self.max - self.min;
-        (self.map)(if span > 0.0 { ((v - self.min) / span).clamp(0.0, 1.0) } else { 0.5 })
-    }
-}
+/// The colour scale of a map figure (compare's, with its colour bar).
+pub use ecap_compare::figures::ColourScale as Scale;
 
 /// One map panel: a field on a grid, the billet outline, optional polylines, arrows and
 /// highlighted cells.
@@ -132,14 +115,6 @@ fn draw_die<DB: DrawingBackend, CT: CoordTranslate<From = (f64, f64)>>(
     Ok(())
 }
 
-fn closed(l: &[Vec2]) -> Vec<(f64, f64)> {
-    let mut v: Vec<(f64, f64)> = l.iter().map(|p| (p[0], p[1])).collect();
-    if let Some(&f) = v.first() {
-        v.push(f);
-    }
-    v
-}
-
 impl Figure for MapGridFigure<'_> {
     fn size(&self) -> (u32, u32) {
         (self.panel_w * self.cols as u32 + BAR_W, self.panel_h() * self.rows() as u32 + TITLE_H)
@@ -212,7 +187,7 @@ impl Figure for MapGridFigure<'_> {
             if panel.outline.len() >= 3 {
                 chart
                     .draw_series(LineSeries::new(
-                        closed(&panel.outline),
+                        ecap_compare::figures::closed(&panel.outline),
                         RGBColor(60, 60, 60).stroke_width(1),
                     ))
                     .map_err(e2s)?;
@@ -243,38 +218,8 @@ impl Figure for MapGridFigure<'_> {
             }
             draw_die(&mut chart, die, die_ext)?;
         }
-        draw_bar(&bar, &self.scale)
+        ecap_compare::figures::draw_colour_bar(&bar, &self.scale)
     }
-}
-
-fn draw_bar<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, s: &Scale) -> Result<(), String> {
-    let (lo, hi) = if s.max > s.min { (s.min, s.max) } else { (s.min - 0.5, s.min + 0.5) };
-    let mut chart = ChartBuilder::on(area)
-        .margin_top(CAPTION + MARGIN)
-        .margin_bottom(X_LABEL + MARGIN)
-        .margin_left(4)
-        .margin_right(50)
-        .y_label_area_size(96)
-        .build_cartesian_2d(0.0..1.0, lo..hi)
-        .map_err(e2s)?;
-    let n = 128;
-    chart
-        .draw_series((0..n).map(|k| {
-            let a = lo + (hi - lo) * k as f64 / n as f64;
-            let b = lo + (hi - lo) * (k + 1) as f64 / n as f64;
-            Rectangle::new([(0.0, a), (1.0, b)], s.colour(0.5 * (a + b)).filled())
-        }))
-        .map_err(e2s)?;
-    chart
-        .configure_mesh()
-        .disable_mesh()
-        .disable_x_axis()
-        .y_desc(s.label.as_str())
-        .label_style((FONT, 12))
-        .axis_desc_style((FONT, 13))
-        .draw()
-        .map_err(e2s)?;
-    Ok(())
 }
 
 /// One force history on the chart.

@@ -101,7 +101,7 @@ fn lerp_table(c: &[(f64, f64, f64)], t: f64) -> RGBColor {
 }
 
 /// A colour scale: map, range and label.
-#[derive(Clone, Copy)]
+#[derive(Clone)]
 pub struct ColourScale {
     /// Value at the low end.
     pub min: f64,
@@ -110,13 +110,14 @@ pub struct ColourScale {
     /// The map.
     pub map: fn(f64) -> RGBColor,
     /// Label of the colour bar.
-    pub label: &'static str,
+    pub label: String,
 }
 
 impl ColourScale {
-    fn colour(&self, v: f64) -> RGBColor {
+    /// The colour of value `v` (clamped to the range).
+    pub fn colour(&self, v: f64) -> RGBColor {
         let span = self.max - self.min;
-        (self.map)(if span > 0.0 { (v - self.min) / span } else { 0.5 })
+        (self.map)(if span > 0.0 { ((v - self.min) / span).clamp(0.0, 1.0) } else { 0.5 })
     }
 }
 
@@ -237,7 +238,8 @@ fn draw_die<DB: DrawingBackend>(
     Ok(())
 }
 
-fn closed(loop_: &[Vec2]) -> Vec<(f64, f64)> {
+/// A closed loop as plotters points (the first point repeated at the end).
+pub fn closed(loop_: &[Vec2]) -> Vec<(f64, f64)> {
     let mut v: Vec<(f64, f64)> = loop_.iter().map(|p| (p[0], p[1])).collect();
     if let Some(&f) = v.first() {
         v.push(f);
@@ -320,7 +322,11 @@ impl Figure for FieldFigure<'_> {
     }
 }
 
-fn draw_colour_bar<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, s: &ColourScale) -> Result<(), String> {
+/// Draws the colour bar of `s`, labelled, filling `area` (the right strip of a map figure).
+pub fn draw_colour_bar<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    s: &ColourScale,
+) -> Result<(), String> {
     let (lo, hi) = if s.max > s.min { (s.min, s.max) } else { (s.min - 0.5, s.min + 0.5) };
     let mut chart = ChartBuilder::on(area)
         .margin_top(CAPTION + MARGIN)
@@ -346,7 +352,7 @@ fn draw_colour_bar<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, s: &Colour
             let v = if v.abs() < 1e-9 * (hi - lo) { 0.0 } else { *v };
             format!("{v:.2}")
         })
-        .y_desc(s.label)
+        .y_desc(s.label.as_str())
         .label_style((FONT, 14))
         .axis_desc_style((FONT, 15))
         .draw()

@@ -114,7 +114,12 @@ fn write_figures(
                 empty_message: empty(fem),
             },
         ],
-        scale: ColourScale { min: 0.0, max: vmax, map: viridis, label: "equivalent plastic strain PEEQ (-)" },
+        scale: ColourScale {
+            min: 0.0,
+            max: vmax,
+            map: viridis,
+            label: "equivalent plastic strain PEEQ (-)".into(),
+        },
         die,
         extent,
         title: format!("{name}: equivalent plastic strain, SPH and FEM (cf. Fagan et al. Fig. 2)"),
@@ -140,7 +145,10 @@ fn write_figures(
             empty_message: "no difference: the runs did not end at the same stroke".to_string(),
         }],
         scale: ColourScale {
-            min: -dmax, max: dmax, map: diverging, label: "PEEQ difference SPH − FEM (-)"
+            min: -dmax,
+            max: dmax,
+            map: diverging,
+            label: "PEEQ difference SPH − FEM (-)".into(),
         },
         die,
         extent,
