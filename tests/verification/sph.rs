@@ -322,9 +322,8 @@ fn sph_plane_strain_compression_hardening() {
 // ---------------------------------------------------------------------------------------
 // ECAP.
 
-/// Spacing of the default ECAP test, mm (the case's coarse 0.625 mm takes ~1 min at the
-/// case speed and ~5 min at the quasi-static speed on two idle cores; 1.0 mm, 780
-/// particles, a quarter of that).
+/// Spacing of the speed-insensitivity check, mm (780 particles: a quarter of the coarse
+/// case's cost per run).
 const ECAP_TEST_SPACING_MM: f64 = 1.0;
 
 /// Spacing of the short thread-count comparison, mm.
@@ -379,12 +378,14 @@ fn ecap_full_stroke(dx: f64, speed: f64) -> (f64, f64) {
     (ratio, summary.mean_force_n_per_mm.unwrap())
 }
 
-/// The full stroke at the case's piston speed stays inside the die and is quasi-static:
-/// kinetic energy under 2 % of the plastic work over the second half of the stroke.
+/// The coarse case's full stroke (0.625 mm, the case's piston speed) stays inside the die
+/// and is quasi-static: kinetic energy under 2 % of the plastic work over the second half of
+/// the stroke.
 #[test]
 fn sph_ecap_psi45_full_stroke() {
     let case = resolve_case("fagan2012-psi45").unwrap();
-    let (ratio, _) = ecap_full_stroke(ECAP_TEST_SPACING_MM, case.scene.piston_speed);
+    let dx = case.sph_settings(ResolutionName::Coarse).spacing_mm;
+    let (ratio, _) = ecap_full_stroke(dx, case.scene.piston_speed);
     assert!(ratio < 0.02, "kinetic/plastic work {ratio:.4} >= 2 %");
 }
 
@@ -401,16 +402,6 @@ fn sph_ecap_force_insensitive_to_piston_speed() {
         ((fast - slow) / slow).abs() < 0.05,
         "mean force {fast:.0} at the case speed, {slow:.0} at a quarter"
     );
-}
-
-/// The case's own coarse spacing at the case's speed.
-#[test]
-#[ignore = "about 1-3 minutes on two idle cores"]
-fn sph_ecap_psi45_case_coarse() {
-    let case = resolve_case("fagan2012-psi45").unwrap();
-    let (ratio, _) =
-        ecap_full_stroke(case.sph_settings(ResolutionName::Coarse).spacing_mm, case.scene.piston_speed);
-    assert!(ratio < 0.02, "kinetic/plastic work {ratio:.4} >= 2 %");
 }
 
 /// Results do not depend on the thread count: a short ECAP run (1 mm spacing, 2 mm of
