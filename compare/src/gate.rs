@@ -44,10 +44,11 @@ pub fn gate(summary: &ComparisonSummary, tolerance: f64) -> Result<String, Strin
     }
     let rel = (s - f).abs() / f;
     let line = format!(
-        "tip height SPH {s:.3} mm, FEM {f:.3} mm: |SPH-FEM|/FEM = {:.1} % {} tolerance {:.1} %",
+        "tip height SPH {s:.3} mm, FEM {f:.3} mm: |SPH-FEM|/FEM = {:.1} % {} tolerance {} %",
         100.0 * rel,
         if rel <= tolerance { "<=" } else { ">" },
-        100.0 * tolerance
+        // The tolerance as given (0.0001 prints 0.01, not 0.0).
+        format!("{:.4}", 100.0 * tolerance).trim_end_matches('0').trim_end_matches('.')
     );
     if rel <= tolerance { Ok(format!("gate passes: {line}")) } else { Err(format!("gate fails: {line}")) }
 }
