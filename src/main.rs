@@ -511,7 +511,7 @@ fn print_check(case: &Case) {
         let ny = (s.billet_length / r.sph_spacing_mm).round() as usize;
         let h = f.sph.smoothing_ratio * r.sph_spacing_mm;
         let dt = f.sph.cfl * h / (m.wave_speed() + s.piston_speed);
-        let steps = s.time_at_travel(s.stroke) / dt;
+        let steps = s.piston_motion().time_at(s.stroke) / dt;
         let ex = (s.billet_width / r.fem_element_mm).round() as usize;
         let ey = (s.billet_length / r.fem_element_mm).round() as usize;
         println!("resolution {label}");

@@ -122,7 +122,8 @@ pub fn run(
                     plastic_work: solver.plastic_work,
                     external_work: prev.external_work + 0.5 * (prev.force_n_per_mm + force) * ds,
                 });
-                last_dt = (scene.time_at_travel(target) - scene.time_at_travel(s)).max(f64::MIN_POSITIVE);
+                let motion = scene.piston_motion();
+                last_dt = (motion.time_at(target) - motion.time_at(s)).max(f64::MIN_POSITIVE);
                 s = target;
                 last_step = ds;
                 cutbacks = 0;

@@ -6,6 +6,7 @@
 use crate::die::Die;
 use crate::error::CaseError;
 use crate::material::Material;
+use crate::motion::Motion;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -378,25 +379,10 @@ impl Scene {
         if self.ramp > 0.0 { 2.0 * self.ramp / self.piston_speed } else { 0.0 }
     }
 
-    /// Piston travel (mm) at time `t` (s): velocity rises linearly in time to the steady
-    /// speed over `ramp_time`, covering `ramp` mm, then stays constant.
-    pub fn piston_travel(&self, t: f64) -> f64 {
-        let tr = self.ramp_time();
-        let v = self.piston_speed;
-        if t < tr { 0.5 * v * t * t / tr } else { self.ramp + v * (t - tr) }
-    }
-
-    /// Piston speed (mm/s) at time `t`.
-    pub fn piston_velocity(&self, t: f64) -> f64 {
-        let tr = self.ramp_time();
-        if t < tr { self.piston_speed * t / tr } else { self.piston_speed }
-    }
-
-    /// Time (s) at which the piston has travelled `travel` mm.
-    pub fn time_at_travel(&self, travel: f64) -> f64 {
-        let tr = self.ramp_time();
-        let v = self.piston_speed;
-        if travel < self.ramp { (2.0 * travel * tr / v).sqrt() } else { tr + (travel - self.ramp) / v }
+    /// The piston's motion: the speed ramps up linearly in time over `ramp_time`, covering
+    /// `ramp` mm, then stays at the steady speed.
+    pub fn piston_motion(&self) -> Motion {
+        Motion { speed: self.piston_speed, ramp_time: self.ramp_time() }
     }
 }
 

@@ -9,6 +9,7 @@ pub mod error;
 pub mod io;
 pub mod iwahashi1996;
 pub mod material;
+pub mod motion;
 pub mod progress;
 pub mod result;
 pub mod timers;
@@ -20,6 +21,7 @@ pub use case::{Case, CaseFile, Element, FemSettings, Kernel, ResolutionName, Sce
 pub use die::{Die, Piston, WallQuery};
 pub use error::CaseError;
 pub use material::Material;
+pub use motion::Motion;
 pub use progress::{Progress, Quiet};
 pub use result::{
     Cost, Discretisation, Frame, HistorySample, Method, Points, RunResult, RunSummary, Status, Surfaces,

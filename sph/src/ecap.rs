@@ -4,7 +4,7 @@
 use crate::SphError;
 use crate::body::Body;
 use crate::simulation::{Setup, Simulation};
-use crate::walls::{Motion, Wall};
+use crate::walls::Wall;
 use ecap_scene::{
     Cost, Discretisation, Frame, HistorySample, Method, Points, Progress, RunResult, Scene, SphSettings,
     Status, Surfaces,
@@ -28,7 +28,7 @@ pub fn setup(scene: &Scene, settings: &SphSettings) -> Setup {
     let piston = Wall::Plate {
         point: [-0.5 * w, scene.piston_start()],
         normal: [0.0, 1.0],
-        motion: Motion { speed: scene.piston_speed, ramp_time: scene.ramp_time() },
+        motion: scene.piston_motion(),
     };
     Setup {
         material: scene.material,
@@ -67,8 +67,9 @@ pub fn run(
     let surfaces = Surfaces { leading_face: setup.body.lower_face(), boundary: setup.body.perimeter() };
     let mut sim = Simulation::new(setup)?;
     let stroke = scene.stroke;
-    let t_end = scene.time_at_travel(stroke);
-    let frame_times: Vec<f64> = scene.frames.iter().map(|f| scene.time_at_travel(f * stroke)).collect();
+    let t_end = scene.piston_motion().time_at(stroke);
+    let frame_times: Vec<f64> =
+        scene.frames.iter().map(|f| scene.piston_motion().time_at(f * stroke)).collect();
     let mut next_frame = 0;
     let mut frames = Vec::with_capacity(scene.frames.len() + 1);
     let mut history = Vec::with_capacity((stroke / HISTORY_INTERVAL_MM) as usize + 16);

@@ -324,3 +324,26 @@ fn effective_outer_angle_inverts_the_arc_construction() {
         assert!((effective_outer_angle(W, d, phi).to_degrees() - psi_deg).abs() < 1e-9);
     }
 }
+
+#[test]
+fn piston_motion_ramps_then_runs_at_the_case_speed() {
+    let c = Case::parse(GOOD, "x").unwrap();
+    let m = c.scene.piston_motion();
+    let (v, tr) = (c.scene.piston_speed, c.scene.ramp_time());
+    // The ramp covers `ramp_mm` and lasts 2 ramp / v.
+    assert!((tr - 2.0 * c.scene.ramp / v).abs() < 1e-18);
+    assert!((m.travel(tr) - c.scene.ramp).abs() < 1e-12);
+    assert!((m.velocity(0.5 * tr) - 0.5 * v).abs() < 1e-9);
+    assert_eq!(m.velocity(3.0 * tr), v);
+    // Travel is the integral of the speed (trapezoid, exact for a piecewise-linear speed).
+    let n = 4000;
+    let t_end = 4.0 * tr;
+    let dt = t_end / n as f64;
+    let integral: f64 =
+        (0..n).map(|k| 0.5 * (m.velocity(k as f64 * dt) + m.velocity((k + 1) as f64 * dt)) * dt).sum();
+    assert!((integral - m.travel(t_end)).abs() < 1e-9 * m.travel(t_end));
+    // time_at inverts travel on both branches.
+    for t in [0.3 * tr, tr, 2.5 * tr] {
+        assert!((m.time_at(m.travel(t)) - t).abs() < 1e-12 * (1.0 + t / tr) * tr);
+    }
+}

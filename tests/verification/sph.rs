@@ -450,7 +450,7 @@ fn sph_unstable_run_fails_cleanly() {
     eprintln!("unstable run: {} at {:.3} mm", res.reason, res.stroke_reached_mm);
 }
 
-/// The ECAP piston moves exactly as the scene prescribes.
+/// The ECAP piston starts on the billet and moves as the scene prescribes.
 #[test]
 fn sph_piston_motion_matches_scene() {
     let case = resolve_case("fagan2012-psi45").unwrap();
@@ -458,9 +458,5 @@ fn sph_piston_motion_matches_scene() {
     let setup = ecap::setup(s, &case.sph_settings(ResolutionName::Coarse));
     let Wall::Plate { point, motion, .. } = &setup.walls[ecap::PISTON] else { panic!("piston is a plate") };
     assert_eq!(point[1], s.piston_start());
-    for t in [0.0, 0.5 * s.ramp_time(), s.ramp_time(), 3.0 * s.ramp_time()] {
-        assert!((motion.travel(t) - s.piston_travel(t)).abs() < 1e-12 * (1.0 + s.piston_travel(t)));
-        assert!((motion.velocity(t) - s.piston_velocity(t)).abs() < 1e-9 * s.piston_speed);
-        assert!((motion.time_at(s.piston_travel(t)) - t).abs() < 1e-12);
-    }
+    assert_eq!(*motion, s.piston_motion());
 }
