@@ -167,7 +167,7 @@ pub fn run_cases(opts: &Options) -> Result<Vec<CaseRuns>> {
             reused[j] = elapsed < 0.5 * r.cost.wall_s;
             eprintln!(
                 "      {name} {method}: {} at {:.2}/{:.1} mm, solve {:.1} s{}{}",
-                status_word(r.status),
+                r.status.describe(),
                 r.stroke_reached_mm,
                 r.stroke_mm,
                 r.cost.wall_s,
@@ -203,14 +203,6 @@ pub fn reproduce_fagan2012(opts: &Options) -> Result<Outcome> {
     let all_completed =
         runs.iter().all(|c| c.sph.status == Status::Completed && c.fem.status == Status::Completed);
     Ok(Outcome { report, all_completed, wall_s })
-}
-
-fn status_word(s: Status) -> &'static str {
-    match s {
-        Status::Completed => "completed",
-        Status::Failed => "failed",
-        Status::NotImplemented => "not implemented",
-    }
 }
 
 /// The frame nearest to `fraction` of the stroke (within 0.5 % of it).
@@ -897,7 +889,7 @@ fn failure_note(r: &RunResult) -> Option<String> {
         format!(
             "{} {} at {:.2} of {:.0} mm",
             method_word(r.method),
-            status_word(r.status),
+            r.status.describe(),
             r.stroke_reached_mm,
             r.stroke_mm
         )
@@ -1717,7 +1709,7 @@ fn markdown(ctx: &Ctx, figs: &Figures, wall_s: f64) -> String {
                 "| {} | {} | {}{} | {:.2} / {:.1} | {} | {} | {} | {:.1} | {} |",
                 c.case.file.name,
                 method_word(*m),
-                status_word(r.status),
+                r.status.describe(),
                 if r.reason.is_empty() { String::new() } else { format!(" ({})", r.reason) },
                 r.stroke_reached_mm,
                 r.stroke_mm,

@@ -4,11 +4,7 @@ use crate::summary::ComparisonSummary;
 use ecap_scene::{RunSummary, Status};
 
 fn status_line(run: &RunSummary) -> String {
-    let status = match run.status {
-        Status::Completed => "completed",
-        Status::Failed => "failed",
-        Status::NotImplemented => "not implemented",
-    };
+    let status = run.status.describe();
     let reason = if run.reason.is_empty() { String::new() } else { format!(": {}", run.reason) };
     format!(
         "{} {status}{reason} (stroke {:.2} of {:.2} mm)",

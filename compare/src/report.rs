@@ -56,14 +56,6 @@ fn final_sampler(r: &RunResult) -> Option<FieldSampler> {
     r.final_frame().and_then(|f| FieldSampler::eps_p(r, f))
 }
 
-fn status_word(s: Status) -> &'static str {
-    match s {
-        Status::Completed => "completed",
-        Status::Failed => "failed",
-        Status::NotImplemented => "not implemented",
-    }
-}
-
 fn write_figures(
     case: &Case,
     sph: &RunResult,
@@ -98,7 +90,7 @@ fn write_figures(
     let stroke =
         |m: &MethodMetrics| m.final_stroke_mm.map_or("no frame".to_string(), |s| format!("{s:.1} mm"));
     let empty =
-        |r: &RunResult| format!("no field: {} {}", r.method.name().to_uppercase(), status_word(r.status));
+        |r: &RunResult| format!("no field: {} {}", r.method.name().to_uppercase(), r.status.describe());
     let fig = FieldFigure {
         panels: vec![
             Panel {
@@ -374,7 +366,7 @@ fn markdown(case: &Case, sph: &RunResult, fem: &RunResult, cmp: &Comparison) -> 
     md.push_str("\n## Runs\n");
     for (r, m) in [(sph, &cmp.sph), (fem, &cmp.fem)] {
         let _ = writeln!(md, "\n### {}\n", r.method.name().to_uppercase());
-        let _ = writeln!(md, "- status: **{}**", status_word(r.status));
+        let _ = writeln!(md, "- status: **{}**", r.status.describe());
         if !r.reason.is_empty() {
             let _ = writeln!(md, "- reason: {}", r.reason);
         }

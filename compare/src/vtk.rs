@@ -39,11 +39,7 @@ pub fn vtu_string(result: &RunResult, frame: &Frame) -> String {
         result.case,
         result.method,
         frame.stroke_mm,
-        match result.status {
-            ecap_scene::Status::Completed => "completed",
-            ecap_scene::Status::Failed => "failed",
-            ecap_scene::Status::NotImplemented => "not implemented",
-        }
+        result.status.describe()
     );
     let _ =
         writeln!(s, "<UnstructuredGrid>\n<Piece NumberOfPoints=\"{n}\" NumberOfCells=\"{}\">", cells.len());

@@ -55,6 +55,16 @@ impl Status {
     }
 }
 
+impl Status {
+    /// The word for prose (reports, messages): `completed`, `failed`, `not implemented`.
+    pub fn describe(self) -> &'static str {
+        match self {
+            Status::NotImplemented => "not implemented",
+            s => s.name(),
+        }
+    }
+}
+
 impl std::fmt::Display for Status {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(self.name())
