@@ -21,7 +21,6 @@ pub use contact::{FlatWall, Obstacle};
 pub use mesh::Mesh;
 pub use model::{IncrementError, IncrementReport, Model, NewtonSettings, Solver};
 
-use ecap_scene::{FemSettings, Progress, RunResult, Scene};
 use thiserror::Error;
 
 /// Errors that prevent an FEM run from starting (a run that fails part way is a
@@ -34,11 +33,4 @@ pub enum FemError {
 }
 
 /// Runs the scene with FEM at `settings.element_mm` (SPEC §3).
-pub fn run(
-    scene: &Scene,
-    settings: &FemSettings,
-    case: &str,
-    progress: &dyn Progress,
-) -> Result<RunResult, FemError> {
-    ecap::run(scene, settings, case, progress)
-}
+pub use ecap::run;

@@ -28,6 +28,7 @@ use crate::jaumann::stress_rate;
 use crate::kernel::SmoothingKernel;
 use crate::monaghan1992_viscosity::viscosity;
 use crate::walls::{CONTACT_DAMPING_RATIO, ContactLaw, Wall};
+use ecap_scene::vec2::norm;
 use ecap_scene::wilkins_return::radial_return;
 use ecap_scene::{Material, SphSettings, StageTimers, Vec2};
 use rayon::prelude::*;
@@ -776,10 +777,6 @@ fn pair_sums<const WENDLAND: bool>(
         ds: stress_rate(l, sa, ph.shear),
         minv,
     }
-}
-
-fn norm(a: Vec2) -> f64 {
-    (a[0] * a[0] + a[1] * a[1]).sqrt()
 }
 
 fn kinetic_energy(mass: &[f64], v: &[Vec2]) -> f64 {
