@@ -5,7 +5,7 @@ use ecap_bench::runner;
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
-use ecap_scene::{Case, CaseError, Method, ResolutionName, Status};
+use ecap_scene::{AnyCase, Case, CaseError, Method, ResolutionName, RingsCase, Status};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -180,7 +180,8 @@ enum Command {
     },
     /// Where each method fails: a declared matrix of variants (SPH without artificial
     /// stress or viscosity, CFL x2 and x4, W/6 spacing; FEM plain Q4, sharp corner,
-    /// increments x10, penalty x0.01), each run to completion or failure.
+    /// increments x10, penalty x0.01), each run to completion or failure. On the rings case
+    /// (gray2001-rings): the collision with and without artificial stress and gradient correction.
     Stability {
         /// Case file or bundled case name.
         case: String,
@@ -301,7 +302,25 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
         Command::Stability { case, out, study } => {
-            let case = ecap_scene::resolve_case(&case)?;
+            let case = match ecap_scene::resolve_any(&case)? {
+                AnyCase::Ecap(c) => *c,
+                AnyCase::Rings(rings) => {
+                    let dir = out
+                        .unwrap_or_else(|| PathBuf::from("reports").join(&rings.file.name).join("stability"));
+                    let rows = ecap_bench::rings_study::rings_stability(
+                        &rings,
+                        &dir,
+                        study.jobs,
+                        study.threads(),
+                        study.quiet,
+                    )?;
+                    for r in &rows {
+                        println!("{:<24} {}", r.variant.name, r.verdict());
+                    }
+                    println!("stability: {}", dir.join("table.md").display());
+                    return Ok(ExitCode::SUCCESS);
+                }
+            };
             let base = report_dir(&case, None);
             let dir = out.unwrap_or_else(|| base.join("stability"));
             let rows = ecap_bench::studies::stability(
@@ -333,8 +352,10 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
         Command::Check { case } => {
-            let case = ecap_scene::resolve_case(&case)?;
-            print_check(&case);
+            match ecap_scene::resolve_any(&case)? {
+                AnyCase::Ecap(c) => print_check(&c),
+                AnyCase::Rings(r) => print_check_rings(&r),
+            }
             Ok(ExitCode::SUCCESS)
         }
         Command::Run { case, method, resolution_mm, out, run } => {
@@ -419,8 +440,8 @@ fn compare(
 fn list_cases() {
     println!("bundled cases:");
     for (name, text) in ecap_scene::bundled::CASES {
-        match Case::parse(text, &format!("bundled:{name}")) {
-            Ok(c) => println!("  {name:<28} {}", c.file.description),
+        match ecap_scene::parse_any(text, &format!("bundled:{name}")) {
+            Ok(c) => println!("  {name:<28} {}", c.description()),
             Err(e) => println!("  {name:<28} INVALID: {e}"),
         }
     }
@@ -439,12 +460,48 @@ fn list_cases() {
     if !user.is_empty() {
         println!("user cases (./cases):");
         for p in user {
-            match Case::load(&p) {
-                Ok(c) => println!("  {:<28} {}", p.display(), c.file.description),
+            let parsed = std::fs::read_to_string(&p)
+                .map_err(|source| CaseError::Io { path: p.display().to_string(), source })
+                .and_then(|text| ecap_scene::parse_any(&text, &p.display().to_string()));
+            match parsed {
+                Ok(c) => println!("  {:<28} {}", p.display(), c.description()),
                 Err(e) => println!("  {:<28} INVALID: {e}", p.display()),
             }
         }
     }
+}
+
+fn print_check_rings(case: &RingsCase) {
+    let f = &case.file;
+    let r = &f.rings;
+    let s = case.sph_settings();
+    let setup = ecap_sph::rings::setup(case, &s);
+    println!("case {} ({})", f.name, case.origin);
+    println!("  {}", f.description);
+    println!(
+        "rings: radii {} / {} mm, gap {} mm, each at {:.1} m/s ({} of the bulk sound speed), until {:.0} µs",
+        r.inner_radius_mm,
+        r.outer_radius_mm,
+        r.gap_mm,
+        case.speed / 1000.0,
+        r.speed_over_bulk_sound_speed,
+        1e6 * r.end_time_s
+    );
+    println!(
+        "material: rho {} kg/m³, E {} MPa, nu {} (elastic); P-wave speed {:.0} m/s",
+        f.material.density_kg_m3,
+        f.material.youngs_modulus_mpa,
+        f.material.poisson_ratio,
+        case.material.wave_speed() / 1000.0
+    );
+    println!(
+        "SPH: spacing {} mm, {} particles, h/dx {}, {:?}",
+        s.spacing_mm,
+        setup.body.len(),
+        s.smoothing_ratio,
+        s.kernel
+    );
+    println!("run it with: ecap-bench stability {}", f.name);
 }
 
 fn print_check(case: &Case) {

@@ -3,6 +3,7 @@ mod verification {
     mod compare;
     mod fem;
     mod reproduce;
+    mod rings;
     mod sph;
     mod studies;
 }

@@ -5,6 +5,7 @@ pub const CASES: &[(&str, &str)] = &[
     ("fagan2012-psi45", include_str!("../../cases/fagan2012-psi45.toml")),
     ("fagan2012-psi0", include_str!("../../cases/fagan2012-psi0.toml")),
     ("fagan2012-psi0-hardening", include_str!("../../cases/fagan2012-psi0-hardening.toml")),
+    ("gray2001-rings", include_str!("../../cases/gray2001-rings.toml")),
 ];
 
 /// The bundled case of that name.

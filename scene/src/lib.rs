@@ -12,6 +12,7 @@ pub mod material;
 pub mod motion;
 pub mod progress;
 pub mod result;
+pub mod rings;
 pub mod timers;
 pub mod validate;
 pub mod vec2;
@@ -26,22 +27,90 @@ pub use progress::{Progress, Quiet};
 pub use result::{
     Cost, Discretisation, Frame, HistorySample, Method, Points, RunResult, RunSummary, Status, Surfaces,
 };
+pub use rings::RingsCase;
 pub use timers::StageTimers;
 pub use vec2::Vec2;
 
-/// Resolves CASE as given on the command line: a path to a TOML file, else a bundled case
-/// name, else `cases/<name>.toml` under the current directory.
-pub fn resolve_case(spec: &str) -> Result<Case, CaseError> {
+/// A case of either kind.
+#[derive(Clone, Debug)]
+pub enum AnyCase {
+    /// The ECAP scene both solvers run.
+    Ecap(Box<Case>),
+    /// The colliding rings (SPH only).
+    Rings(Box<RingsCase>),
+}
+
+impl AnyCase {
+    /// The case's name.
+    pub fn name(&self) -> &str {
+        match self {
+            AnyCase::Ecap(c) => &c.file.name,
+            AnyCase::Rings(c) => &c.file.name,
+        }
+    }
+
+    /// The case's one-line description.
+    pub fn description(&self) -> &str {
+        match self {
+            AnyCase::Ecap(c) => &c.file.description,
+            AnyCase::Rings(c) => &c.file.description,
+        }
+    }
+}
+
+/// Whether case text is a rings case (it has a `[rings]` table).
+fn is_rings(text: &str) -> bool {
+    toml::from_str::<toml::Table>(text).is_ok_and(|t| t.contains_key("rings"))
+}
+
+/// Parses case text of either kind; `origin` names it in messages.
+pub fn parse_any(text: &str, origin: &str) -> Result<AnyCase, CaseError> {
+    if is_rings(text) {
+        RingsCase::parse(text, origin).map(|c| AnyCase::Rings(Box::new(c)))
+    } else {
+        Case::parse(text, origin).map(|c| AnyCase::Ecap(Box::new(c)))
+    }
+}
+
+/// Finds CASE as given on the command line: a path to a TOML file, else a bundled case
+/// name, else `cases/<name>.toml` under the current directory. Returns the text and origin.
+fn locate(spec: &str) -> Result<(String, String), CaseError> {
+    let read = |path: &std::path::Path| {
+        std::fs::read_to_string(path)
+            .map(|t| (t, path.display().to_string()))
+            .map_err(|source| CaseError::Io { path: path.display().to_string(), source })
+    };
     let path = std::path::Path::new(spec);
     if path.is_file() {
-        return Case::load(path);
+        return read(path);
     }
     if let Some(text) = bundled::find(spec) {
-        return Case::parse(text, &format!("bundled:{spec}"));
+        return Ok((text.to_string(), format!("bundled:{spec}")));
     }
     let local = std::path::Path::new("cases").join(format!("{spec}.toml"));
     if local.is_file() {
-        return Case::load(&local);
+        return read(&local);
     }
     Err(CaseError::NotFound(spec.to_string()))
+}
+
+/// Resolves CASE (see [`locate`]) as a case of either kind.
+pub fn resolve_any(spec: &str) -> Result<AnyCase, CaseError> {
+    let (text, origin) = locate(spec)?;
+    parse_any(&text, &origin)
+}
+
+/// Resolves CASE (see [`locate`]) as an ECAP case; a rings case is an error saying what to run.
+pub fn resolve_case(spec: &str) -> Result<Case, CaseError> {
+    let (text, origin) = locate(spec)?;
+    if is_rings(&text) {
+        return Err(CaseError::Invalid {
+            path: origin,
+            field: "rings".into(),
+            reason: format!(
+                "`{spec}` is a colliding-rings case (SPH only, no die): run it with `ecap-bench stability {spec}`"
+            ),
+        });
+    }
+    Case::parse(&text, &origin)
 }

@@ -9,31 +9,31 @@ use crate::material::Material;
 /// 1 kg/m³ in t/mm³.
 const KG_M3: f64 = 1e-12;
 
-struct Check<'a> {
-    origin: &'a str,
+pub(crate) struct Check<'a> {
+    pub(crate) origin: &'a str,
 }
 
 impl Check<'_> {
-    fn fail(&self, field: &str, reason: impl Into<String>) -> CaseError {
+    pub(crate) fn fail(&self, field: &str, reason: impl Into<String>) -> CaseError {
         CaseError::Invalid { path: self.origin.to_string(), field: field.to_string(), reason: reason.into() }
     }
 
-    fn finite(&self, field: &str, v: f64) -> Result<(), CaseError> {
+    pub(crate) fn finite(&self, field: &str, v: f64) -> Result<(), CaseError> {
         if v.is_finite() { Ok(()) } else { Err(self.fail(field, format!("{v} is not a finite number"))) }
     }
 
-    fn positive(&self, field: &str, v: f64) -> Result<(), CaseError> {
+    pub(crate) fn positive(&self, field: &str, v: f64) -> Result<(), CaseError> {
         self.finite(field, v)?;
         if v > 0.0 { Ok(()) } else { Err(self.fail(field, format!("must be > 0, got {v}"))) }
     }
 
-    fn non_negative(&self, field: &str, v: f64) -> Result<(), CaseError> {
+    pub(crate) fn non_negative(&self, field: &str, v: f64) -> Result<(), CaseError> {
         self.finite(field, v)?;
         if v >= 0.0 { Ok(()) } else { Err(self.fail(field, format!("must be >= 0, got {v}"))) }
     }
 
     /// A plausibility window that catches values given in the wrong unit.
-    fn unit_window(
+    pub(crate) fn unit_window(
         &self,
         field: &str,
         v: f64,
@@ -210,26 +210,7 @@ pub fn validate(f: &CaseFile, origin: &str) -> Result<Scene, CaseError> {
     frames.dedup();
 
     // Numerics.
-    let s = &f.sph;
-    c.positive("sph.smoothing_ratio", s.smoothing_ratio)?;
-    if !(1.0..=2.5).contains(&s.smoothing_ratio) {
-        return Err(
-            c.fail("sph.smoothing_ratio", format!("h/dx must be in [1, 2.5], got {}", s.smoothing_ratio))
-        );
-    }
-    c.positive("sph.cfl", s.cfl)?;
-    if s.cfl > 2.0 {
-        return Err(c.fail("sph.cfl", format!("must be at most 2, got {}", s.cfl)));
-    }
-    c.non_negative("sph.viscosity_alpha", s.viscosity_alpha)?;
-    c.non_negative("sph.viscosity_beta", s.viscosity_beta)?;
-    c.non_negative("sph.artificial_stress", s.artificial_stress)?;
-    c.positive("sph.artificial_stress_exponent", s.artificial_stress_exponent)?;
-    c.non_negative("sph.xsph", s.xsph)?;
-    if s.xsph > 1.0 {
-        return Err(c.fail("sph.xsph", "must be in [0, 1]"));
-    }
-    c.positive("sph.contact_stiffness", s.contact_stiffness)?;
+    check_sph(&c, &f.sph)?;
     let fe = &f.fem;
     c.positive("fem.increment_ratio", fe.increment_ratio)?;
     c.positive("fem.newton_tolerance", fe.newton_tolerance)?;
@@ -321,6 +302,30 @@ pub fn validate(f: &CaseFile, origin: &str) -> Result<Scene, CaseError> {
         ramp: p.ramp_mm,
         frames,
     })
+}
+
+/// The SPH numerics: ranges the solver accepts.
+pub(crate) fn check_sph(c: &Check, s: &crate::case::SphSettings) -> Result<(), CaseError> {
+    c.positive("sph.smoothing_ratio", s.smoothing_ratio)?;
+    if !(1.0..=2.5).contains(&s.smoothing_ratio) {
+        return Err(
+            c.fail("sph.smoothing_ratio", format!("h/dx must be in [1, 2.5], got {}", s.smoothing_ratio))
+        );
+    }
+    c.positive("sph.cfl", s.cfl)?;
+    if s.cfl > 2.0 {
+        return Err(c.fail("sph.cfl", format!("must be at most 2, got {}", s.cfl)));
+    }
+    c.non_negative("sph.viscosity_alpha", s.viscosity_alpha)?;
+    c.non_negative("sph.viscosity_beta", s.viscosity_beta)?;
+    c.non_negative("sph.artificial_stress", s.artificial_stress)?;
+    c.positive("sph.artificial_stress_exponent", s.artificial_stress_exponent)?;
+    c.non_negative("sph.xsph", s.xsph)?;
+    if s.xsph > 1.0 {
+        return Err(c.fail("sph.xsph", "must be in [0, 1]"));
+    }
+    c.positive("sph.contact_stiffness", s.contact_stiffness)?;
+    Ok(())
 }
 
 /// Height of the entry channel's lowest point where the piston must stop (the top of the

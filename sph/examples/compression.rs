@@ -41,7 +41,7 @@ fn main() {
     let setup = Setup {
         material: m,
         settings,
-        body: body.clone(),
+        body: body.particles(),
         walls: vec![
             Wall::Plate { point: [0.0, 0.0], normal: [0.0, -1.0], motion: Motion::FIXED },
             Wall::Plate { point: [0.0, size], normal: [0.0, 1.0], motion },

@@ -1,4 +1,5 @@
-//! The body: a rectangle of particles on a grid, one particle at each cell centre.
+//! The body: particles of equal area on a square-ish grid — a rectangle (the billet) or
+//! the grid points inside an annulus (the colliding rings).
 
 use ecap_scene::Vec2;
 
@@ -62,6 +63,15 @@ impl Body {
         x
     }
 
+    /// The particles the simulation starts from.
+    pub fn particles(&self) -> Particles {
+        Particles {
+            positions: self.positions(),
+            area: self.cell_area(),
+            cell: self.cell[0].min(self.cell[1]),
+        }
+    }
+
     /// The first row (lower face), from `x = origin.x` to the right.
     pub fn lower_face(&self) -> Vec<u32> {
         (0..self.nx).map(|i| self.index(i, 0) as u32).collect()
@@ -80,6 +90,52 @@ impl Body {
         loop_.extend((0..nx - 1).rev().map(|i| self.index(i, ny - 1)));
         loop_.extend((1..ny - 1).rev().map(|j| self.index(0, j)));
         loop_.into_iter().map(|a| a as u32).collect()
+    }
+}
+
+/// Particles of equal area at arbitrary positions: what a [`crate::Setup`] starts from.
+#[derive(Clone, Debug)]
+pub struct Particles {
+    /// Reference positions, mm.
+    pub positions: Vec<Vec2>,
+    /// Area (volume per unit thickness) of each particle, mm².
+    pub area: f64,
+    /// Smallest side of a particle's cell, mm (the contact offset is half of it).
+    pub cell: f64,
+}
+
+impl Particles {
+    /// The points of the square grid of spacing `dx` (cell centres, aligned with `centre`
+    /// offset by half a cell) with `r_inner <= |x - centre| < r_outer`.
+    pub fn annulus(centre: Vec2, r_inner: f64, r_outer: f64, dx: f64) -> Particles {
+        let n = (r_outer / dx).ceil() as i64;
+        let mut positions = Vec::new();
+        for j in -n..n {
+            for i in -n..n {
+                let p = [(i as f64 + 0.5) * dx, (j as f64 + 0.5) * dx];
+                let r2 = p[0] * p[0] + p[1] * p[1];
+                if r2 >= r_inner * r_inner && r2 < r_outer * r_outer {
+                    positions.push([centre[0] + p[0], centre[1] + p[1]]);
+                }
+            }
+        }
+        Particles { positions, area: dx * dx, cell: dx }
+    }
+
+    /// The particles of `self` followed by those of `other` (same area and cell).
+    pub fn join(mut self, other: Particles) -> Particles {
+        self.positions.extend(other.positions);
+        self
+    }
+
+    /// Number of particles.
+    pub fn len(&self) -> usize {
+        self.positions.len()
+    }
+
+    /// Whether there are no particles.
+    pub fn is_empty(&self) -> bool {
+        self.positions.is_empty()
     }
 }
 
@@ -108,5 +164,22 @@ mod tests {
         assert!(area > 0.0);
         assert_eq!(b.lower_face()[0], 0);
         assert!(x[b.lower_face()[19] as usize][0] > x[0][0]);
+    }
+
+    #[test]
+    fn annulus_area_matches_the_ring() {
+        let (ri, ro, dx) = (30.0, 40.0, 0.5);
+        let p = Particles::annulus([41.0, 0.0], ri, ro, dx);
+        let exact = std::f64::consts::PI * (ro * ro - ri * ri);
+        // Grid sampling of a smooth region: the area error is of the order of the perimeter times dx/10.
+        assert!(
+            (p.len() as f64 * p.area - exact).abs() < 0.01 * exact,
+            "{} vs {exact}",
+            p.len() as f64 * p.area
+        );
+        assert!(p.positions.iter().all(|x| {
+            let r = ((x[0] - 41.0).powi(2) + x[1] * x[1]).sqrt();
+            (ri..ro).contains(&r)
+        }));
     }
 }

@@ -20,10 +20,13 @@ const PROGRESS_EVERY: u64 = 200;
 /// Index of the piston in the ECAP wall list (the die is 0).
 pub const PISTON: usize = 1;
 
+/// The billet's particle grid at `settings.spacing_mm`.
+pub fn billet(scene: &Scene, settings: &SphSettings) -> Body {
+    Body::rectangle(scene.billet_origin, scene.billet_width, scene.billet_length, settings.spacing_mm)
+}
+
 /// The billet, die and piston of `scene` at `settings.spacing_mm`.
 pub fn setup(scene: &Scene, settings: &SphSettings) -> Setup {
-    let body =
-        Body::rectangle(scene.billet_origin, scene.billet_width, scene.billet_length, settings.spacing_mm);
     let w = scene.die.width;
     let piston = Wall::Plate {
         point: [-0.5 * w, scene.piston_start()],
@@ -33,7 +36,7 @@ pub fn setup(scene: &Scene, settings: &SphSettings) -> Setup {
     Setup {
         material: scene.material,
         settings: settings.clone(),
-        body,
+        body: billet(scene, settings).particles(),
         walls: vec![Wall::Die(scene.die.clone()), piston],
     }
 }
@@ -63,9 +66,9 @@ pub fn run(
     progress: &dyn Progress,
 ) -> Result<RunResult, SphError> {
     let start = Instant::now();
-    let setup = setup(scene, settings);
-    let surfaces = Surfaces { leading_face: setup.body.lower_face(), boundary: setup.body.perimeter() };
-    let mut sim = Simulation::new(setup)?;
+    let grid = billet(scene, settings);
+    let surfaces = Surfaces { leading_face: grid.lower_face(), boundary: grid.perimeter() };
+    let mut sim = Simulation::new(setup(scene, settings))?;
     let stroke = scene.stroke;
     let t_end = scene.piston_motion().time_at(stroke);
     let frame_times: Vec<f64> =

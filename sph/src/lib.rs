@@ -11,10 +11,11 @@ pub mod gray2001_artificial_stress;
 pub mod jaumann;
 pub mod kernel;
 pub mod monaghan1992_viscosity;
+pub mod rings;
 pub mod simulation;
 pub mod walls;
 
-pub use body::Body;
+pub use body::{Body, Particles};
 pub use ecap::run;
 pub use simulation::{Failure, Setup, Simulation};
 pub use walls::{Motion, Wall};

@@ -21,7 +21,7 @@
 //! predicted deviator admissible.
 
 use crate::SphError;
-use crate::body::Body;
+use crate::body::Particles;
 use crate::cell_list::NeighbourList;
 use crate::gray2001_artificial_stress::artificial_stress;
 use crate::jaumann::stress_rate;
@@ -41,8 +41,8 @@ pub struct Setup {
     pub material: Material,
     /// Numerics (`spacing_mm` is the nominal particle spacing).
     pub settings: SphSettings,
-    /// The particles' initial grid.
-    pub body: Body,
+    /// The particles at rest, stress free.
+    pub body: Particles,
     /// The rigid walls.
     pub walls: Vec<Wall>,
 }
@@ -186,7 +186,7 @@ pub struct Simulation {
 }
 
 impl Simulation {
-    /// Sets up the particles at rest, stress free, on the body's grid.
+    /// Sets up the particles at rest, stress free, at the body's positions.
     pub fn new(setup: Setup) -> Result<Simulation, SphError> {
         let Setup { material, settings, body, walls } = setup;
         check_settings(&settings)?;
@@ -214,11 +214,11 @@ impl Simulation {
             correct: settings.gradient_correction,
         };
         let n = body.len();
-        let area = body.cell_area();
+        let area = body.area;
         let mass_a = material.density * area;
         let k_contact = settings.contact_stiffness * material.p_wave_modulus();
         let contact = ContactLaw {
-            offset: 0.5 * body.cell[0].min(body.cell[1]),
+            offset: 0.5 * body.cell,
             stiffness: k_contact,
             damping: 2.0 * CONTACT_DAMPING_RATIO * (k_contact * mass_a).sqrt(),
         };
@@ -226,7 +226,7 @@ impl Simulation {
         let radius = kernel.support() + skin;
         // Slots: twice the neighbours of a square lattice at the initial spacing.
         let stride = (2.0 * std::f64::consts::PI * radius * radius / area).ceil() as usize + 8;
-        let x = body.positions();
+        let x = body.positions;
         let nw = walls.len();
         let max_wall_speed = walls.iter().map(|w| w.speed(f64::INFINITY).abs()).fold(0.0, f64::max);
         let mut sim = Simulation {

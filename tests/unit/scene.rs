@@ -207,15 +207,65 @@ fn every_case_file_validates() {
     for entry in std::fs::read_dir(dir).unwrap() {
         let path = entry.unwrap().path();
         if path.extension().is_some_and(|e| e == "toml") {
-            Case::load(&path).unwrap_or_else(|e| panic!("{e}"));
+            let text = std::fs::read_to_string(&path).unwrap();
+            ecap_scene::parse_any(&text, &path.display().to_string()).unwrap_or_else(|e| panic!("{e}"));
             n += 1;
         }
     }
-    assert!(n >= 3);
+    assert!(n >= 4);
     for (name, text) in ecap_scene::bundled::CASES {
-        let c = Case::parse(text, name).unwrap();
-        assert_eq!(&c.file.name, name, "bundled name and `name` field differ");
+        let c = ecap_scene::parse_any(text, name).unwrap();
+        assert_eq!(c.name(), *name, "bundled name and `name` field differ");
     }
+}
+
+const RINGS: &str = include_str!("../../cases/gray2001-rings.toml");
+
+fn rings_error(old: &str, new: &str) -> String {
+    assert!(RINGS.contains(old), "fixture does not contain {old}");
+    match ecap_scene::RingsCase::parse(&RINGS.replacen(old, new, 1), "rings.toml") {
+        Ok(_) => panic!("accepted an invalid rings case: {new}"),
+        Err(e) => {
+            let msg = e.to_string();
+            assert!(msg.starts_with("rings.toml"), "message must name the file: {msg}");
+            msg
+        }
+    }
+}
+
+#[test]
+fn rings_case_errors_name_the_field_and_reason() {
+    let msg = rings_error("inner_radius_mm = 30.0", "inner_radius_mm = 45.0");
+    assert!(msg.contains("rings.inner_radius_mm") && msg.contains("not below the outer radius"), "{msg}");
+    let msg = rings_error("speed_over_bulk_sound_speed = 0.059", "speed_over_bulk_sound_speed = 1.5");
+    assert!(msg.contains("rings.speed_over_bulk_sound_speed"), "{msg}");
+    let msg = rings_error("poisson_ratio = 0.3975", "poisson_ratio = 0.5");
+    assert!(msg.contains("material.poisson_ratio"), "{msg}");
+    let msg = rings_error("spacing_mm = 1.0", "spacing_mm = 4.0");
+    assert!(msg.contains("resolution.spacing_mm") && msg.contains("fewer than 4 particles"), "{msg}");
+    let msg = rings_error("smoothing_ratio = 1.5", "smoothing_ratio = 3.5");
+    assert!(msg.contains("sph.smoothing_ratio"), "{msg}");
+    let msg = rings_error("gap_mm = 2.0", "gap_mm = 2.0\nwidth_mm = 3.0");
+    assert!(msg.contains("width_mm"), "an unknown field is named: {msg}");
+    let msg = rings_error("frames = [0.1,", "frames = [1.5,");
+    assert!(msg.contains("rings.frames[0]"), "{msg}");
+}
+
+#[test]
+fn a_rings_case_is_refused_by_the_ecap_commands_with_what_to_run() {
+    let e = ecap_scene::resolve_case("gray2001-rings").unwrap_err().to_string();
+    assert!(e.contains("ecap-bench stability gray2001-rings"), "{e}");
+    let c = ecap_scene::resolve_any("gray2001-rings").unwrap();
+    assert!(matches!(c, ecap_scene::AnyCase::Rings(_)));
+    let r = match c {
+        ecap_scene::AnyCase::Rings(r) => r,
+        _ => unreachable!(),
+    };
+    // u0 = 0.059 sqrt(K/rho) with K = E / (3 (1 - 2 nu)) = 10 / 0.615 MPa, rho = 1e-12 t/mm³.
+    let c0 = (10.0 / (3.0 * (1.0 - 2.0 * 0.3975)) / 1e-12f64).sqrt();
+    assert!((r.speed / (0.059 * c0) - 1.0).abs() < 1e-12);
+    assert_eq!(r.centres(), [[-41.0, 0.0], [41.0, 0.0]]);
+    assert_eq!(r.frame_times.last().copied(), Some(r.file.rings.end_time_s));
 }
 
 #[test]

@@ -127,7 +127,7 @@ fn sph_elastic_p_wave_speed() {
     let setup = Setup {
         material: m,
         settings: settings(dx),
-        body: Body::rectangle([0.0, 0.0], length, width, dx),
+        body: Body::rectangle([0.0, 0.0], length, width, dx).particles(),
         walls: vec![plate([0.0, 0.0], [0.0, -1.0]), plate([0.0, width], [0.0, 1.0]), drive],
     };
     let mut sim = Simulation::new(setup).unwrap();
@@ -205,7 +205,7 @@ fn compress(h: f64, ratios: &[f64]) -> Compression {
     let setup = Setup {
         material: m,
         settings: settings(dx),
-        body: Body::rectangle([0.0, 0.0], size, size, dx),
+        body: Body::rectangle([0.0, 0.0], size, size, dx).particles(),
         walls: vec![plate([0.0, 0.0], [0.0, -1.0]), top],
     };
     let mut sim = Simulation::new(setup).unwrap();
