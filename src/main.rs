@@ -460,8 +460,7 @@ fn list_cases() {
     if !user.is_empty() {
         println!("user cases (./cases):");
         for p in user {
-            let parsed = std::fs::read_to_string(&p)
-                .map_err(|source| CaseError::Io { path: p.display().to_string(), source })
+            let parsed = ecap_scene::case::read(&p)
                 .and_then(|text| ecap_scene::parse_any(&text, &p.display().to_string()));
             match parsed {
                 Ok(c) => println!("  {:<28} {}", p.display(), c.description()),

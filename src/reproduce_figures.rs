@@ -5,13 +5,12 @@
 
 use anyhow::{Context, Result};
 use ecap_compare::field::{FieldMap, Grid};
-use ecap_compare::figures::Figure;
+use ecap_compare::figures::{FONT, Figure, e2s};
 use ecap_scene::{Die, Vec2};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 
-const FONT: &str = "sans-serif";
 const DIE_COLOUR: RGBColor = RGBColor(30, 30, 30);
 const TITLE_H: u32 = 44;
 const BAR_W: u32 = 190;
@@ -19,10 +18,6 @@ const X_LABEL: u32 = 38;
 const Y_LABEL: u32 = 48;
 const CAPTION: u32 = 26;
 const MARGIN: u32 = 8;
-
-fn e2s<E: std::fmt::Display>(e: E) -> String {
-    e.to_string()
-}
 
 /// Writes `fig` as `dir/name.png` (atomically: temporary file, then rename).
 pub fn render_png(dir: &Path, name: &str, fig: &impl Figure) -> Result<PathBuf> {

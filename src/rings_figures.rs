@@ -1,21 +1,16 @@
 //! Figures of the colliding rings: each run's particles at its frame times coloured by
 //! pressure (one scale for every run), and the rebound velocity and pieces over time.
 
-use ecap_compare::figures::{ColourScale, Figure, diverging, draw_colour_bar};
+use ecap_compare::figures::{ColourScale, FONT, Figure, diverging, draw_colour_bar, e2s};
 use ecap_sph::rings::{RingsRun, RingsSample};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-const FONT: &str = "sans-serif";
 const PANEL_W: u32 = 420;
 const PANEL_H: u32 = 300;
 const BAR_W: u32 = 190;
 const TITLE_H: u32 = 40;
 const COLUMNS: usize = 3;
-
-fn e2s<E: std::fmt::Display>(e: E) -> String {
-    e.to_string()
-}
 
 /// One run's frames, three to a row, particles coloured by pressure.
 pub struct RingsSnapshotFigure<'a> {

@@ -3,10 +3,10 @@
 //! kernel gradient, each run to its end time or failure, with a verdict, a figure of each
 //! run and the rebound and pieces over time.
 
+use crate::reproduce_figures::render_png;
 use crate::rings_figures::{HistoryCurve, RingsHistoryFigure, RingsSnapshotFigure};
 use crate::studies::run_parallel;
 use anyhow::Result;
-use ecap_compare::figures::render;
 use ecap_scene::io::write_atomic;
 use ecap_scene::{Progress, RingsCase, SphSettings, Status};
 use ecap_sph::rings::{RingsRun, RingsSample};
@@ -229,14 +229,14 @@ fn write_report(case: &RingsCase, rows: &[RingsRow], runs: &[RingsRun], dir: &Pa
     for (row, run) in rows.iter().zip(runs) {
         let title =
             format!("{}: {} (particles coloured by pressure; x, y in mm)", row.variant.name, row.verdict());
-        render(dir, &format!("rings-{}", row.variant.name), &RingsSnapshotFigure { run, title, p_max })?;
+        render_png(dir, &format!("rings-{}", row.variant.name), &RingsSnapshotFigure { run, title, p_max })?;
     }
     let curves: Vec<HistoryCurve> = rows
         .iter()
         .zip(runs)
         .map(|(r, run)| HistoryCurve { name: &r.variant.name, samples: &run.history })
         .collect();
-    render(dir, "history", &RingsHistoryFigure { curves })?;
+    render_png(dir, "history", &RingsHistoryFigure { curves })?;
 
     let f = &case.file;
     let r = &f.rings;

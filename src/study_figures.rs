@@ -1,16 +1,10 @@
 //! Figures of the studies: error against wall time on log–log axes (one chart per metric,
 //! both methods), and the stroke each stability variant reached, coloured by outcome.
 
-use ecap_compare::figures::{FEM_COLOUR, Figure, SPH_COLOUR};
+use ecap_compare::figures::{FEM_COLOUR, FONT, Figure, SPH_COLOUR, e2s};
 use ecap_scene::Method;
 use plotters::coord::Shift;
 use plotters::prelude::*;
-
-const FONT: &str = "sans-serif";
-
-fn e2s<E: std::fmt::Display>(e: E) -> String {
-    e.to_string()
-}
 
 /// One run on the speed–accuracy chart.
 #[derive(Clone, Debug)]

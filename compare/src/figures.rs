@@ -53,7 +53,8 @@ pub fn render(dir: &Path, name: &str, fig: &impl Figure) -> Result<(), CompareEr
     crate::atomic::write(&dir.join(format!("{name}.svg")), svg.as_bytes())
 }
 
-fn e2s<E: std::fmt::Display>(e: E) -> String {
+/// A plotting error as the message the figure reports.
+pub fn e2s<E: std::fmt::Display>(e: E) -> String {
     e.to_string()
 }
 
@@ -62,7 +63,8 @@ pub const SPH_COLOUR: RGBColor = RGBColor(31, 119, 180);
 /// Colour of FEM curves and outlines.
 pub const FEM_COLOUR: RGBColor = RGBColor(214, 39, 40);
 const DIE_COLOUR: RGBColor = RGBColor(40, 40, 40);
-const FONT: &str = "sans-serif";
+/// The font family every figure uses (DejaVu Sans, see [`register_font`]).
+pub const FONT: &str = "sans-serif";
 
 /// Viridis (matplotlib's anchors), `t` in [0, 1].
 pub fn viridis(t: f64) -> RGBColor {

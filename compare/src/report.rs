@@ -419,11 +419,12 @@ fn markdown(case: &Case, sph: &RunResult, fem: &RunResult, cmp: &Comparison) -> 
         "Tip height in every saved frame; triangles: the paper's values.",
     ];
     for (fig, cap) in FIGURES.iter().zip(caps) {
-        let _ = writeln!(md, "![{fig}]({fig}.png)\n\n*{cap}* ([SVG]({fig}.svg))\n");
+        let _ = writeln!(md, "![{fig}]({fig}.png)\n\n*{cap}*\n");
     }
     md.push_str("## Files\n\n");
     md.push_str("- `summary.json`: every metric (`metrics.<name>`: sph, fem, rel_diff, paper, analytic, tolerance, pass, extras), `runs.sph`/`runs.fem`, `gate`\n");
     md.push_str("- `metrics.csv`, `force_history.csv`, `leading_face.csv`, `tip_height_vs_stroke.csv`\n");
     md.push_str("- `sph_final.vtu`, `fem_final.vtu`: final states for ParaView (when the run has a frame)\n");
+    md.push_str("- every figure also as `<name>.svg` (vector; written by each run, not committed with the example reports)\n");
     md
 }

@@ -333,6 +333,11 @@ fn default_ref_method() -> String {
     "any".to_string()
 }
 
+/// The text of a case file; an error names the path.
+pub fn read(path: &Path) -> Result<String, CaseError> {
+    std::fs::read_to_string(path).map_err(|source| CaseError::Io { path: path.display().to_string(), source })
+}
+
 /// A validated case: the scene in code units plus the numerics.
 #[derive(Clone, Debug)]
 pub struct Case {
@@ -416,9 +421,7 @@ impl Case {
 
     /// Reads and validates a case file.
     pub fn load(path: &Path) -> Result<Case, CaseError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|source| CaseError::Io { path: path.display().to_string(), source })?;
-        Case::parse(&text, &path.display().to_string())
+        Case::parse(&read(path)?, &path.display().to_string())
     }
 
     /// Parses and validates case text; `origin` names it in messages.

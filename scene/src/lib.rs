@@ -75,11 +75,7 @@ pub fn parse_any(text: &str, origin: &str) -> Result<AnyCase, CaseError> {
 /// Finds CASE as given on the command line: a path to a TOML file, else a bundled case
 /// name, else `cases/<name>.toml` under the current directory. Returns the text and origin.
 fn locate(spec: &str) -> Result<(String, String), CaseError> {
-    let read = |path: &std::path::Path| {
-        std::fs::read_to_string(path)
-            .map(|t| (t, path.display().to_string()))
-            .map_err(|source| CaseError::Io { path: path.display().to_string(), source })
-    };
+    let read = |path: &std::path::Path| case::read(path).map(|t| (t, path.display().to_string()));
     let path = std::path::Path::new(spec);
     if path.is_file() {
         return read(path);

@@ -5,7 +5,7 @@
 use crate::case::SphSettings;
 use crate::error::CaseError;
 use crate::material::Material;
-use crate::validate::{Check, check_sph};
+use crate::validate::{Check, check_poisson, check_sph};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -105,9 +105,7 @@ impl RingsCase {
 
     /// Reads and validates a rings case file.
     pub fn load(path: &Path) -> Result<RingsCase, CaseError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|source| CaseError::Io { path: path.display().to_string(), source })?;
-        RingsCase::parse(&text, &path.display().to_string())
+        RingsCase::parse(&crate::case::read(path)?, &path.display().to_string())
     }
 
     /// Parses and validates rings case text; `origin` names it in messages.
@@ -147,13 +145,7 @@ fn validate(file: RingsFile, origin: &str) -> Result<RingsCase, CaseError> {
     c.positive("material.density_kg_m3", m.density_kg_m3)?;
     c.positive("material.youngs_modulus_mpa", m.youngs_modulus_mpa)?;
     let nu = m.poisson_ratio;
-    c.finite("material.poisson_ratio", nu)?;
-    if nu <= -1.0 || nu >= 0.5 {
-        return Err(c.fail(
-            "material.poisson_ratio",
-            format!("must be in (-1, 0.5) for a stable isotropic solid, got {nu}"),
-        ));
-    }
+    check_poisson(&c, nu)?;
     check_sph(&c, &file.sph)?;
     let dx = file.resolution.spacing_mm;
     c.positive("resolution.spacing_mm", dx)?;

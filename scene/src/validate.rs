@@ -137,13 +137,7 @@ pub fn validate(f: &CaseFile, origin: &str) -> Result<Scene, CaseError> {
         "is it in Pa or GPa?",
     )?;
     let nu = m.poisson_ratio;
-    c.finite("material.poisson_ratio", nu)?;
-    if nu <= -1.0 || nu >= 0.5 {
-        return Err(c.fail(
-            "material.poisson_ratio",
-            format!("must be in (-1, 0.5) for a stable isotropic solid, got {nu}"),
-        ));
-    }
+    check_poisson(&c, nu)?;
     c.positive("material.yield_stress_mpa", m.yield_stress_mpa)?;
     if m.yield_stress_mpa >= m.youngs_modulus_mpa {
         return Err(c.fail(
@@ -302,6 +296,18 @@ pub fn validate(f: &CaseFile, origin: &str) -> Result<Scene, CaseError> {
         ramp: p.ramp_mm,
         frames,
     })
+}
+
+/// Poisson's ratio of a stable isotropic solid, `material.poisson_ratio` in (-1, 0.5).
+pub(crate) fn check_poisson(c: &Check, nu: f64) -> Result<(), CaseError> {
+    c.finite("material.poisson_ratio", nu)?;
+    if nu <= -1.0 || nu >= 0.5 {
+        return Err(c.fail(
+            "material.poisson_ratio",
+            format!("must be in (-1, 0.5) for a stable isotropic solid, got {nu}"),
+        ));
+    }
+    Ok(())
 }
 
 /// The SPH numerics: ranges the solver accepts.
