@@ -19,6 +19,7 @@ use ecap_scene::iwahashi1996::{
 };
 use ecap_scene::{Case, Frame, Method, ResolutionName, RunResult, Status, Vec2};
 use plotters::style::RGBColor;
+use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -607,7 +608,8 @@ pub fn rows(ctx: &Ctx) -> Vec<Row> {
                 "ours is within 10 % of the paper's."
             } else {
                 "the size of the gap, and so the strain, depends on how the billet's outer surface is resolved \
-                 in the corner, which is coarse here."
+                 in the corner; the paper's SPH lies below ours at H = 0 too (row above), so part of this \
+                 difference is the one that already separates the H = 0 values."
             }
         ),
     });
@@ -1057,7 +1059,7 @@ fn write_figures(ctx: &Ctx, reports: &Path, dir: &Path) -> Result<Figures> {
     let fig = strain_grid(
         die0,
         format!(
-            "Fig. 4 redone: PEEQ, psi = 0, H = 0 (left pair) and H = 1.86 GPa (right pair), 45 % and 100 % of the stroke — {}",
+            "Fig. 4 redone: PEEQ, psi = 0, H = 0 (left pair) and H = 1.86 GPa (right pair), 45 % and 100 % of the stroke — {} resolution",
             resolution_word(ctx.resolution)
         ),
         &cells,
@@ -1083,7 +1085,7 @@ fn write_figures(ctx: &Ctx, reports: &Path, dir: &Path) -> Result<Figures> {
     let fig = strain_grid(
         die0,
         format!(
-            "Fig. 6 redone (left pair psi = 0°, right pair psi = 45°): PEEQ at 41 % and 100 % of the stroke — {}",
+            "Fig. 6 redone (left pair psi = 0°, right pair psi = 45°): PEEQ at 41 % and 100 % of the stroke — {} resolution",
             resolution_word(ctx.resolution)
         ),
         &cells,
@@ -1169,7 +1171,7 @@ fn write_figures(ctx: &Ctx, reports: &Path, dir: &Path) -> Result<Figures> {
     }
     let fig = ForceChart {
         title: format!(
-            "Fig. 8 redone: piston force, psi = 0° (orange, red) and 45° (blues), H = 0; SPH solid, FEM dashed — {}",
+            "Fig. 8 redone: piston force, psi = 0° (orange, red) and 45° (blues), H = 0; SPH solid, FEM dashed — {} resolution",
             resolution_word(ctx.resolution)
         ),
         lines,
@@ -1746,23 +1748,50 @@ fn markdown(ctx: &Ctx, figs: &Figures, wall_s: f64) -> String {
             let n = (case.scene.billet_width / paper.sph_spacing_mm).round()
                 * (case.scene.billet_length / paper.sph_spacing_mm).round();
             let steps = ctx.psi45.sph.cost.steps as f64 * now / paper.sph_spacing_mm;
-            let _ = writeln!(
-                md,
-                "SPH ran at {:.2} M particle-steps/s on average here. At the paper's spacing ({} mm: {:.0} particles, \
-                 ≈ {:.0} steps, the time step scaling with the spacing) one SPH run would take ≈ {:.0} min at that \
-                 rate, ≈ {:.0} min for the three cases{}.\n",
-                rate / 1e6,
-                paper.sph_spacing_mm,
-                n,
-                steps,
-                n * steps / rate / 60.0,
-                3.0 * n * steps / rate / 60.0,
-                if ctx.resolution == ResolutionName::Coarse {
-                    " — which is why this report is at the coarse resolution"
-                } else {
-                    ""
+            if ctx.resolution == ResolutionName::Coarse {
+                let _ = writeln!(
+                    md,
+                    "SPH ran at {:.2} M particle-steps/s on average here. At the paper's spacing ({} mm: {:.0} \
+                     particles, ≈ {:.0} steps, the time step scaling with the spacing) one SPH run would take ≈ \
+                     {:.0} min at that rate, ≈ {:.0} min for the three cases — which is why this report is at the \
+                     coarse resolution.\n",
+                    rate / 1e6,
+                    paper.sph_spacing_mm,
+                    n,
+                    steps,
+                    n * steps / rate / 60.0,
+                    3.0 * n * steps / rate / 60.0,
+                );
+            } else {
+                let sph: Vec<&RunResult> = ctx.cases().iter().map(|c| &c.sph).collect();
+                let sph_s: f64 = sph.iter().map(|r| r.cost.wall_s).sum();
+                let mut stages: BTreeMap<String, f64> = BTreeMap::new();
+                for r in &sph {
+                    for (k, v) in &r.cost.stages.seconds {
+                        *stages.entry(k.clone()).or_insert(0.0) += v;
+                    }
                 }
-            );
+                let mut shares: Vec<(String, f64)> = stages.into_iter().collect();
+                shares.sort_by(|a, b| b.1.total_cmp(&a.1));
+                let profile: Vec<String> =
+                    shares.iter().map(|(k, v)| format!("{k} {:.0} %", 100.0 * v / sph_s.max(1e-9))).collect();
+                let work: f64 = sph.iter().map(|r| r.cost.points as f64 * r.cost.steps as f64).sum();
+                let budget = 1800.0 - (solve - sph_s);
+                let _ = writeln!(
+                    md,
+                    "The three SPH runs take {:.0} of the {:.0} min ({:.2} M particle-steps/s on average); the \
+                     30-minute goal for the whole reproduction would need {:.1} M particle-steps/s, {:.1}x this \
+                     rate. Where SPH's time goes (stage timers over the three runs): {}. *assembly* is the \
+                     neighbour pair loop (continuity, velocity gradient and correction matrix, momentum with \
+                     viscosity and artificial stress), evaluated twice per step by the predictor–corrector.\n",
+                    sph_s / 60.0,
+                    solve / 60.0,
+                    rate / 1e6,
+                    work / budget.max(1.0) / 1e6,
+                    work / budget.max(1.0) / rate,
+                    profile.join(", ")
+                );
+            }
         }
     }
     md.push_str(

@@ -235,6 +235,12 @@ pub fn write_stability(case: &str, rows: &[StabilityRow], dir: &Path) -> Result<
             r.run.wall_s
         )?;
     }
+    writeln!(
+        md,
+        "\nThe billet is pressed in compression, so SPH's tensile instability hardly shows here; its \
+         standard test, the colliding elastic rings (Gray, Monaghan & Swift 2001), has its own report: \
+         `ecap-bench stability gray2001-rings` writes `reports/gray2001-rings/stability/`."
+    )?;
     write_atomic(&dir.join("table.md"), md.as_bytes())?;
     Ok(())
 }
