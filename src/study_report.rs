@@ -1,6 +1,6 @@
 //! Writing the studies' tables, JSON and charts (`reports/<case>/sweep/`, `.../stability/`).
 
-use crate::studies::{HEADLINE_METRICS, StabilityRow, Sweep};
+use crate::studies::{HEADLINE_METRICS, Headline, StabilityRow, Sweep};
 use crate::study_figures::{CostPoint, ErrorCostFigure, StabilityBar, StabilityFigure};
 use anyhow::Result;
 use ecap_compare::figures::render;
@@ -67,11 +67,12 @@ pub fn write_sweep(sweep: &Sweep, dir: &Path) -> Result<()> {
     )?;
     writeln!(
         md,
-        "| method | resolution (mm) | points | steps | Newton it. | wall (s) | memory (MB) | status | tip (mm) | ABCD PEEQ | mean force (N/mm) | field L2 vs finest |"
+        "| method | resolution (mm) | points | steps | Newton it. | wall (s) | process peak memory (MB) | status | tip (mm) | ABCD PEEQ | mean force (N/mm) | field L2 vs finest |"
     )?;
     writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|")?;
     for r in &sweep.rungs {
-        let m = &r.metrics;
+        // A failed run's metrics describe a partial stroke: in the CSV and JSON only.
+        let m = if r.run.status == Status::Completed { &r.metrics } else { &Headline::default() };
         let status = if r.run.status == Status::Completed {
             "completed".to_string()
         } else {
