@@ -6,11 +6,12 @@
 //! Every number in the report is computed from the runs; only the paper's values are
 //! constants here ([`PAPER`]).
 
-use crate::reproduce_figures::{ForceChart, ForceLine, MapGridFigure, MapPanel, Scale, render_png};
+use crate::reproduce_figures::{MapGridFigure, MapPanel, Scale, render_png};
 use crate::runner::{RunOptions, run_method};
 use anyhow::{Context, Result};
+use ecap_compare::abcd::band_weights;
 use ecap_compare::field::{FieldSampler, sample_on_grid};
-use ecap_compare::figures::viridis;
+use ecap_compare::figures::{ForceChart, ForceLine, viridis};
 use ecap_compare::metrics::contact_tolerance_mm;
 use ecap_compare::summary::{Comparison, compare_runs};
 use ecap_scene::case::Band;
@@ -218,16 +219,10 @@ pub fn frame_at(r: &RunResult, fraction: f64) -> Option<&Frame> {
 /// `w_p = sigma_y0 eps + H eps² / 2` (MPa) over the material initially `band` above the
 /// lower face at `lower_y` (the ABCD band of SPEC §5.3).
 pub fn band_work(frame: &Frame, band: Band, lower_y: f64, sigma_y0: f64, h: f64) -> Option<(f64, f64)> {
-    let p = &frame.points;
-    let use_vol = p.volume.len() == p.len() && p.volume.iter().any(|v| *v > 0.0);
+    let eps = &frame.points.eps_p;
     let (mut sv, mut se, mut sw) = (0.0, 0.0, 0.0);
-    for i in 0..p.len() {
-        let (Some(r), Some(&e)) = (p.reference.get(i), p.eps_p.get(i)) else { continue };
-        let y = r[1] - lower_y;
-        if y < band.from_mm || y > band.to_mm {
-            continue;
-        }
-        let v = if use_vol { p.volume[i].max(0.0) } else { 1.0 };
+    for (i, v) in band_weights(frame, band, lower_y) {
+        let e = eps[i];
         sv += v;
         se += v * e;
         sw += v * (sigma_y0 * e + 0.5 * h * e * e);
@@ -1048,14 +1043,19 @@ fn write_figures(ctx: &Ctx, reports: &Path, dir: &Path) -> Result<Figures> {
     }
 
     // Fig. 4: H = 0 against H = 1.86 GPa at 45 % and 100 %.
-    let mut cells = Vec::new();
-    for fr in [0.45, 1.0] {
-        for c in [ctx.psi0, ctx.hard] {
-            for m in METHODS {
-                cells.push((c, m, fr));
+    // Row by row: each stroke fraction, then each case, then each method.
+    let cells_of = |fractions: [f64; 2], cases: [_; 2]| {
+        let mut cells = Vec::new();
+        for fr in fractions {
+            for c in cases {
+                for m in METHODS {
+                    cells.push((c, m, fr));
+                }
             }
         }
-    }
+        cells
+    };
+    let cells = cells_of([0.45, 1.0], [ctx.psi0, ctx.hard]);
     let fig = strain_grid(
         die0,
         format!(
@@ -1074,14 +1074,7 @@ fn write_figures(ctx: &Ctx, reports: &Path, dir: &Path) -> Result<Figures> {
     ));
 
     // Fig. 6: psi = 0 against 45° at 41 % and 100 %.
-    let mut cells = Vec::new();
-    for fr in [0.41, 1.0] {
-        for c in [ctx.psi0, ctx.psi45] {
-            for m in METHODS {
-                cells.push((c, m, fr));
-            }
-        }
-    }
+    let cells = cells_of([0.41, 1.0], [ctx.psi0, ctx.psi45]);
     let fig = strain_grid(
         die0,
         format!(

@@ -30,23 +30,28 @@ pub struct AbcdStrain {
     pub fraction_past_corner: f64,
 }
 
-/// Average equivalent plastic strain over the band of material initially `band.from_mm`
-/// to `band.to_mm` above the billet's lower face at height `lower_face_y` (reference
-/// coordinates, the full width): `Σ V_i eps_p,i / Σ V_i` with the current point volumes
-/// (equal weights if the volumes are missing). `None` if the band holds no point.
-pub fn abcd_strain(frame: &Frame, band: Band, lower_face_y: f64, die: &Die) -> Option<AbcdStrain> {
+/// The points of `frame` in the band of material initially `band.from_mm` to `band.to_mm`
+/// above the lower face at `lower_face_y` (reference coordinates, the full width), with
+/// their weights: the current point volumes, or 1 each if the volumes are missing.
+pub fn band_weights(frame: &Frame, band: Band, lower_face_y: f64) -> impl Iterator<Item = (usize, f64)> + '_ {
     let pts = &frame.points;
     let use_vol = pts.volume.len() == pts.len() && pts.volume.iter().any(|v| *v > 0.0);
+    (0..pts.len().min(pts.eps_p.len())).filter_map(move |i| {
+        let h = pts.reference.get(i)?[1] - lower_face_y;
+        (band.from_mm..=band.to_mm)
+            .contains(&h)
+            .then(|| (i, if use_vol { pts.volume[i].max(0.0) } else { 1.0 }))
+    })
+}
+
+/// Average equivalent plastic strain over the band (see [`band_weights`]):
+/// `Σ V_i eps_p,i / Σ V_i`. `None` if the band holds no point.
+pub fn abcd_strain(frame: &Frame, band: Band, lower_face_y: f64, die: &Die) -> Option<AbcdStrain> {
+    let pts = &frame.points;
     let (mut sv, mut se, mut sp, mut n) = (0.0, 0.0, 0.0, 0usize);
-    for i in 0..pts.len() {
-        let (Some(r), Some(e)) = (pts.reference.get(i), pts.eps_p.get(i)) else { continue };
-        let h = r[1] - lower_face_y;
-        if h < band.from_mm || h > band.to_mm {
-            continue;
-        }
-        let v = if use_vol { pts.volume[i].max(0.0) } else { 1.0 };
+    for (i, v) in band_weights(frame, band, lower_face_y) {
         sv += v;
-        se += v * e;
+        se += v * pts.eps_p[i];
         if past_corner(die, pts.position[i]) {
             sp += v;
         }

@@ -7,7 +7,7 @@ use crate::error::CompareError;
 use crate::field::FieldMap;
 use crate::geometry::dot;
 use crate::tip_height::Tip;
-use ecap_scene::{Die, HistorySample, Vec2};
+use ecap_scene::{Die, Vec2};
 use plotters::coord::Shift;
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
@@ -517,120 +517,133 @@ impl Figure for FrontEndFigure<'_> {
     }
 }
 
-/// One method's force history.
-pub struct ForceCurve<'a> {
-    /// Legend name.
-    pub name: &'a str,
+/// One force history on the chart.
+pub struct ForceLine {
+    /// Legend text.
+    pub name: String,
     /// Colour.
     pub colour: RGBColor,
-    /// History.
-    pub history: &'a [HistorySample],
-    /// Mean over the second half of the stroke, N/mm.
+    /// Dashed (FEM) or solid (SPH).
+    pub dashed: bool,
+    /// `(stroke mm, force N/mm)`.
+    pub points: Vec<(f64, f64)>,
+    /// Mean over the second half of the stroke, N/mm (drawn as a thin horizontal line).
     pub mean: Option<f64>,
 }
 
-/// Piston force per unit thickness against piston displacement (Fig. 8).
-pub struct ForceFigure<'a> {
-    /// Curves.
-    pub curves: Vec<ForceCurve<'a>>,
-    /// The case's stroke, mm.
-    pub stroke_mm: f64,
-    /// Energy-balance estimate of the steady force, N/mm.
-    pub estimate: Option<f64>,
-    /// Figure title.
+/// Piston force per unit thickness against piston displacement (Fig. 8): any number of
+/// force histories with their second-half means, and horizontal reference levels.
+pub struct ForceChart {
+    /// Title.
     pub title: String,
+    /// Curves.
+    pub lines: Vec<ForceLine>,
+    /// Horizontal reference levels: legend text, colour, N/mm.
+    pub levels: Vec<(String, RGBColor, f64)>,
+    /// The stroke, mm.
+    pub stroke_mm: f64,
 }
 
-impl Figure for ForceFigure<'_> {
+impl Figure for ForceChart {
     fn size(&self) -> (u32, u32) {
-        (1000, 620)
+        (1100, 640)
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
         root.fill(&WHITE).map_err(e2s)?;
         let kn = 1e-3;
         let fmax = self
-            .curves
+            .lines
             .iter()
-            .flat_map(|c| c.history.iter().map(|h| h.force_n_per_mm))
-            .chain(self.estimate)
+            .flat_map(|l| l.points.iter().map(|p| p.1))
+            .chain(self.levels.iter().map(|l| l.2))
             .fold(0.0f64, f64::max)
             * kn;
-        let fmin = self
-            .curves
-            .iter()
-            .flat_map(|c| c.history.iter().map(|h| h.force_n_per_mm))
-            .fold(0.0f64, f64::min)
-            * kn;
-        let top = if fmax > 0.0 { 1.15 * fmax } else { 1.0 };
-        let xmax = self.stroke_mm.max(1e-3) * 1.02;
+        let fmin = self.lines.iter().flat_map(|l| l.points.iter().map(|p| p.1)).fold(0.0f64, f64::min) * kn;
+        let top = if fmax > 0.0 { 1.45 * fmax } else { 1.0 };
+        let bottom = 1.1 * fmin;
         let mut chart = ChartBuilder::on(root)
-            .caption(&self.title, (FONT, 20))
-            .margin(MARGIN + 4)
-            .x_label_area_size(X_LABEL)
-            .y_label_area_size(Y_LABEL + 10)
-            .build_cartesian_2d(0.0..xmax, fmin * 1.1..top)
+            .caption(&self.title, (FONT, 19))
+            .margin(16)
+            .x_label_area_size(46)
+            .y_label_area_size(70)
+            .build_cartesian_2d(0.0..self.stroke_mm.max(1e-3) * 1.02, bottom..top)
             .map_err(e2s)?;
         chart
             .configure_mesh()
-            .light_line_style(RGBColor(238, 238, 238))
+            .light_line_style(RGBColor(240, 240, 240))
             .bold_line_style(RGBColor(215, 215, 215))
-            .x_desc("piston displacement (mm)")
+            .x_desc("piston displacement from the resting start (mm)")
             .y_desc("piston force per unit thickness (kN/mm)")
             .label_style((FONT, 14))
-            .axis_desc_style((FONT, 16))
+            .axis_desc_style((FONT, 15))
             .draw()
             .map_err(e2s)?;
-        // The averaging window: second half of the stroke.
         chart
             .draw_series(std::iter::once(Rectangle::new(
-                [(0.5 * self.stroke_mm, fmin * 1.1), (self.stroke_mm, top)],
-                RGBColor(230, 220, 150).mix(0.25).filled(),
+                [(0.5 * self.stroke_mm, bottom), (self.stroke_mm, top)],
+                RGBColor(240, 232, 190).mix(0.45).filled(),
             )))
             .map_err(e2s)?;
-        for c in &self.curves {
-            let col = c.colour;
+        for (name, col, v) in &self.levels {
+            let col = *col;
             chart
-                .draw_series(LineSeries::new(
-                    c.history.iter().map(|h| (h.stroke_mm, h.force_n_per_mm * kn)),
-                    col.stroke_width(2),
+                .draw_series(DashedLineSeries::new(
+                    [(0.0, v * kn), (self.stroke_mm, v * kn)],
+                    2,
+                    4,
+                    col.stroke_width(1),
                 ))
                 .map_err(e2s)?
-                .label(match c.mean {
-                    Some(m) => format!("{} (mean over 2nd half {:.2} kN/mm)", c.name, m * kn),
-                    None => format!("{} (stroke not reached: no mean)", c.name),
-                })
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(2)));
-            if let Some(m) = c.mean {
+                .label(name.clone())
+                .legend(move |(x, y)| {
+                    EmptyElement::at((x, y))
+                        + PathElement::new(vec![(0, 0), (2, 0)], col.stroke_width(1))
+                        + PathElement::new(vec![(6, 0), (8, 0)], col.stroke_width(1))
+                        + PathElement::new(vec![(12, 0), (14, 0)], col.stroke_width(1))
+                        + PathElement::new(vec![(18, 0), (20, 0)], col.stroke_width(1))
+                });
+        }
+        for l in &self.lines {
+            let col = l.colour;
+            let pts: Vec<(f64, f64)> = l.points.iter().map(|p| (p.0, p.1 * kn)).collect();
+            let label = match l.mean {
+                Some(m) => format!("{} — mean 2nd half {:.2} kN/mm", l.name, m * kn),
+                None => format!("{} — stroke not reached", l.name),
+            };
+            if l.dashed {
                 chart
-                    .draw_series(DashedLineSeries::new(
+                    .draw_series(DashedLineSeries::new(pts, 9, 5, col.stroke_width(2)))
+                    .map_err(e2s)?
+                    .label(label)
+                    .legend(move |(x, y)| {
+                        PathElement::new(
+                            vec![(x, y), (x + 9, y), (x + 14, y), (x + 24, y)],
+                            col.stroke_width(2),
+                        )
+                    });
+            } else {
+                chart
+                    .draw_series(LineSeries::new(pts, col.stroke_width(2)))
+                    .map_err(e2s)?
+                    .label(label)
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], col.stroke_width(2)));
+            }
+            if let Some(m) = l.mean {
+                chart
+                    .draw_series(LineSeries::new(
                         [(0.5 * self.stroke_mm, m * kn), (self.stroke_mm, m * kn)],
-                        8,
-                        5,
-                        col.stroke_width(2),
+                        col.mix(0.8).stroke_width(1),
                     ))
                     .map_err(e2s)?;
             }
         }
-        if let Some(est) = self.estimate {
-            let grey = RGBColor(90, 90, 90);
-            chart
-                .draw_series(DashedLineSeries::new(
-                    [(0.0, est * kn), (self.stroke_mm, est * kn)],
-                    3,
-                    4,
-                    grey.stroke_width(1),
-                ))
-                .map_err(e2s)?
-                .label(format!("energy balance W(σy0 ε + H ε²/2) = {:.2} kN/mm", est * kn))
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], grey.stroke_width(1)));
-        }
         chart
             .configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
-            .background_style(WHITE.mix(0.9))
+            .position(SeriesLabelPosition::UpperLeft)
+            .background_style(WHITE.mix(0.92))
             .border_style(BLACK)
-            .label_font((FONT, 14))
+            .label_font((FONT, 13))
             .draw()
             .map_err(e2s)?;
         Ok(())

@@ -5,7 +5,7 @@
 use crate::error::CompareError;
 use crate::field::{FieldMap, FieldSampler, Grid, sample_on_grid, union_bbox};
 use crate::figures::{
-    ColourScale, FEM_COLOUR, FieldFigure, ForceCurve, ForceFigure, FrontEndCurve, FrontEndFigure, Panel,
+    ColourScale, FEM_COLOUR, FieldFigure, ForceChart, ForceLine, FrontEndCurve, FrontEndFigure, Panel,
     SPH_COLOUR, TipFigure, diverging, render, viridis,
 };
 use crate::metrics::{MethodMetrics, resolution_mm};
@@ -175,23 +175,25 @@ fn write_figures(
     render(dir, FIGURES[2], &fig)?;
 
     let est = cmp.summary.metrics.get("mean_force_n_per_mm").and_then(|m| m.analytic);
-    let fig = ForceFigure {
-        curves: vec![
-            ForceCurve {
-                name: "SPH",
-                colour: SPH_COLOUR,
-                history: &sph.history,
-                mean: cmp.sph.mean_force_n_per_mm,
-            },
-            ForceCurve {
-                name: "FEM",
-                colour: FEM_COLOUR,
-                history: &fem.history,
-                mean: cmp.fem.mean_force_n_per_mm,
-            },
+    let line = |name: &str, colour, r: &RunResult, mean| ForceLine {
+        name: name.to_string(),
+        colour,
+        dashed: false,
+        points: r.history.iter().map(|h| (h.stroke_mm, h.force_n_per_mm)).collect(),
+        mean,
+    };
+    let fig = ForceChart {
+        lines: vec![
+            line("SPH", SPH_COLOUR, sph, cmp.sph.mean_force_n_per_mm),
+            line("FEM", FEM_COLOUR, fem, cmp.fem.mean_force_n_per_mm),
         ],
+        levels: est
+            .map(|e| {
+                (format!("energy balance W(σy0 ε + H ε²/2) = {:.2} kN/mm", 1e-3 * e), RGBColor(90, 90, 90), e)
+            })
+            .into_iter()
+            .collect(),
         stroke_mm: cmp.settings.stroke_mm,
-        estimate: est,
         title: format!("{name}: piston force vs displacement (cf. Fig. 8); shaded: averaging window"),
     };
     render(dir, FIGURES[3], &fig)?;
