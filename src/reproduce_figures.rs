@@ -5,13 +5,12 @@
 
 use anyhow::{Context, Result};
 use ecap_compare::field::{FieldMap, Grid};
-use ecap_compare::figures::{FONT, Figure, e2s};
+use ecap_compare::figures::{FONT, Figure, draw_die, draw_map, e2s};
 use ecap_scene::{Die, Vec2};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 
-const DIE_COLOUR: RGBColor = RGBColor(30, 30, 30);
 const TITLE_H: u32 = 44;
 const BAR_W: u32 = 190;
 const X_LABEL: u32 = 38;
@@ -97,19 +96,6 @@ impl MapGridFigure<'_> {
     }
 }
 
-fn draw_die<DB: DrawingBackend, CT: CoordTranslate<From = (f64, f64)>>(
-    chart: &mut ChartContext<'_, DB, CT>,
-    die: &Die,
-    extent: f64,
-) -> Result<(), String> {
-    for wall in die.outline(extent) {
-        chart
-            .draw_series(LineSeries::new(wall.into_iter().map(|p| (p[0], p[1])), DIE_COLOUR.stroke_width(3)))
-            .map_err(e2s)?;
-    }
-    Ok(())
-}
-
 impl Figure for MapGridFigure<'_> {
     fn size(&self) -> (u32, u32) {
         (self.panel_w * self.cols as u32 + BAR_W, self.panel_h() * self.rows() as u32 + TITLE_H)
@@ -143,42 +129,11 @@ impl Figure for MapGridFigure<'_> {
                 .axis_desc_style((FONT, 13))
                 .draw()
                 .map_err(e2s)?;
-            match &panel.map {
-                Some(m) => {
-                    let g = &m.grid;
-                    let h = 0.5 * g.spacing;
-                    let hl = &panel.highlight;
-                    chart
-                        .draw_series((0..g.ny).flat_map(|j| (0..g.nx).map(move |i| (i, j))).filter_map(
-                            |(i, j)| {
-                                let k = j * g.nx + i;
-                                let v = m.values[k]?;
-                                let c = g.centre(i, j);
-                                let col = if hl.get(k).copied().unwrap_or(false) {
-                                    self.highlight_colour
-                                } else {
-                                    self.scale.colour(v)
-                                };
-                                Some(Rectangle::new(
-                                    [(c[0] - h, c[1] - h), (c[0] + h, c[1] + h)],
-                                    col.filled(),
-                                ))
-                            },
-                        ))
-                        .map_err(e2s)?;
-                }
-                None => {
-                    let mid = (0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]));
-                    let style =
-                        (FONT, 14).into_font().color(&BLACK).pos(plotters::style::text_anchor::Pos::new(
-                            plotters::style::text_anchor::HPos::Center,
-                            plotters::style::text_anchor::VPos::Center,
-                        ));
-                    chart
-                        .draw_series(std::iter::once(Text::new(panel.empty_message.clone(), mid, style)))
-                        .map_err(e2s)?;
-                }
-            }
+            let hl = &panel.highlight;
+            let colour = |k: usize, v: f64| {
+                if hl.get(k).copied().unwrap_or(false) { self.highlight_colour } else { self.scale.colour(v) }
+            };
+            draw_map(&mut chart, panel.map.as_ref(), colour, &panel.empty_message, 14)?;
             if panel.outline.len() >= 3 {
                 chart
                     .draw_series(LineSeries::new(
@@ -211,7 +166,7 @@ impl Figure for MapGridFigure<'_> {
                     )))
                     .map_err(e2s)?;
             }
-            draw_die(&mut chart, die, die_ext)?;
+            draw_die(&mut chart, die, die_ext, false)?;
         }
         ecap_compare::figures::draw_colour_bar(&bar, &self.scale)
     }

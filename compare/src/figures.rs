@@ -226,7 +226,9 @@ fn draw_clipped<DB: DrawingBackend>(
     Ok(())
 }
 
-fn draw_die<DB: DrawingBackend>(
+/// Draws the die walls (out to `extent` mm from the corner) clipped to the chart; with
+/// `label`, a legend entry "die wall".
+pub fn draw_die<DB: DrawingBackend>(
     chart: &mut ChartContext<'_, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
     die: &Die,
     extent: f64,
@@ -236,6 +238,41 @@ fn draw_die<DB: DrawingBackend>(
         let pts: Vec<(f64, f64)> = wall.into_iter().map(|p| (p[0], p[1])).collect();
         let l = (label && k == 0).then(|| "die wall".to_string());
         draw_clipped(chart, &pts, DIE_COLOUR.stroke_width(3), l)?;
+    }
+    Ok(())
+}
+
+/// Draws the cells of `map` coloured by `colour(cell index, value)`, or `message` centred
+/// in the chart (font size `size`) when there is no map.
+pub fn draw_map<DB: DrawingBackend>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    map: Option<&FieldMap>,
+    colour: impl Fn(usize, f64) -> RGBColor,
+    message: &str,
+    size: u32,
+) -> Result<(), String> {
+    match map {
+        Some(m) => {
+            let g = &m.grid;
+            let h = 0.5 * g.spacing;
+            chart
+                .draw_series((0..g.ny).flat_map(|j| (0..g.nx).map(move |i| (i, j))).filter_map(|(i, j)| {
+                    let k = j * g.nx + i;
+                    let v = m.values[k]?;
+                    let c = g.centre(i, j);
+                    Some(Rectangle::new([(c[0] - h, c[1] - h), (c[0] + h, c[1] + h)], colour(k, v).filled()))
+                }))
+                .map_err(e2s)?;
+        }
+        None => {
+            let (xr, yr) = (chart.x_range(), chart.y_range());
+            let mid = (0.5 * (xr.start + xr.end), 0.5 * (yr.start + yr.end));
+            let style = (FONT, size).into_font().color(&BLACK).pos(plotters::style::text_anchor::Pos::new(
+                plotters::style::text_anchor::HPos::Center,
+                plotters::style::text_anchor::VPos::Center,
+            ));
+            chart.draw_series(std::iter::once(Text::new(message.to_string(), mid, style))).map_err(e2s)?;
+        }
     }
     Ok(())
 }
@@ -284,37 +321,7 @@ impl Figure for FieldFigure<'_> {
                 .axis_desc_style((FONT, 15))
                 .draw()
                 .map_err(e2s)?;
-            match panel.map {
-                Some(m) => {
-                    let g = &m.grid;
-                    let h = 0.5 * g.spacing;
-                    chart
-                        .draw_series((0..g.ny).flat_map(|j| (0..g.nx).map(move |i| (i, j))).filter_map(
-                            |(i, j)| {
-                                let v = m.values[j * g.nx + i]?;
-                                let c = g.centre(i, j);
-                                Some(Rectangle::new(
-                                    [(c[0] - h, c[1] - h), (c[0] + h, c[1] + h)],
-                                    self.scale.colour(v).filled(),
-                                ))
-                            },
-                        ))
-                        .map_err(e2s)?;
-                }
-                None => {
-                    let mid = (0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]));
-                    chart
-                        .draw_series(std::iter::once(Text::new(
-                            panel.empty_message.clone(),
-                            mid,
-                            (FONT, 16).into_font().color(&BLACK).pos(plotters::style::text_anchor::Pos::new(
-                                plotters::style::text_anchor::HPos::Center,
-                                plotters::style::text_anchor::VPos::Center,
-                            )),
-                        )))
-                        .map_err(e2s)?;
-                }
-            }
+            draw_map(&mut chart, panel.map, |_, v| self.scale.colour(v), &panel.empty_message, 16)?;
             for (o, c) in &panel.outlines {
                 draw_clipped(&mut chart, &closed(o), c.stroke_width(1), None)?;
             }
