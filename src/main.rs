@@ -109,18 +109,18 @@ enum Command {
         /// Override the resolution: SPH spacing or FEM element size, mm.
         #[arg(long)]
         resolution_mm: Option<f64>,
-        /// Output folder (default: reports/<case>/runs/<method>).
+        /// Output folder (default: out/<case>/runs/<method>).
         #[arg(long)]
         out: Option<PathBuf>,
         #[command(flatten)]
         run: RunArgs,
     },
     /// Run both methods (reusing cached runs), compute every metric and write the report
-    /// (report.md, figures, summary.json, CSV, VTU) to reports/<case>/.
+    /// (report.md, figures, summary.json, CSV, VTU) to out/<case>/<resolution>/.
     Compare {
         /// Case file or bundled case name.
         case: String,
-        /// Report folder (default: reports/<case>).
+        /// Report folder (default: out/<case>/<resolution>).
         #[arg(long)]
         out: Option<PathBuf>,
         /// Rerun both methods even if a cached result matches.
@@ -137,14 +137,14 @@ enum Command {
         /// Largest allowed relative difference (default: the case's `gate.tip_height_rel_tolerance`).
         #[arg(long)]
         tolerance: Option<f64>,
-        /// Report folder (default: reports/<case>).
+        /// Report folder (default: out/<case>/<resolution>).
         #[arg(long)]
         out: Option<PathBuf>,
         #[command(flatten)]
         run: RunArgs,
     },
     /// Speed against accuracy: each method at each rung of the case's resolution ladders;
-    /// charts of error against wall time, observed orders, a table (reports/<case>/sweep/).
+    /// charts of error against wall time, observed orders, a table (out/<case>/sweep/).
     Sweep {
         /// Case file or bundled case name.
         case: String,
@@ -157,14 +157,14 @@ enum Command {
         /// FEM ladder in mm, comma separated (default: the case's `resolution.fem_ladder_mm`).
         #[arg(long, value_delimiter = ',')]
         fem_ladder: Option<Vec<f64>>,
-        /// Output folder (default: reports/<case>/sweep).
+        /// Output folder (default: out/<case>/sweep).
         #[arg(long)]
         out: Option<PathBuf>,
         #[command(flatten)]
         study: StudyArgs,
     },
     /// Reproduce a paper: run its bundled cases through both methods (cached), write each
-    /// case's report and the reproduction report reports/<paper>/report.md with figures.
+    /// case's report and the reproduction report <out>/<paper>/report.md with figures.
     Reproduce {
         /// The paper.
         #[arg(value_parser = ["fagan2012"])]
@@ -172,9 +172,9 @@ enum Command {
         /// Rerun every method even if a cached result matches.
         #[arg(long)]
         fresh: bool,
-        /// Re-render from the newest cached runs even if the binary changed (report development).
-        #[arg(long, hide = true)]
-        reuse_cache: bool,
+        /// Reports root: writes <out>/fagan2012/ and <out>/<case>/ (default: out).
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
         #[command(flatten)]
         run: RunArgs,
     },
@@ -185,12 +185,26 @@ enum Command {
     Stability {
         /// Case file or bundled case name.
         case: String,
-        /// Output folder (default: reports/<case>/stability).
+        /// Output folder (default: out/<case>/stability).
         #[arg(long)]
         out: Option<PathBuf>,
         #[command(flatten)]
         study: StudyArgs,
     },
+    /// The run cache ($ECAP_BENCH_CACHE, default out/cache): list its entries or prune the
+    /// ones no current solver source can produce.
+    Cache {
+        #[command(subcommand)]
+        action: CacheAction,
+    },
+}
+
+#[derive(Subcommand, Debug)]
+enum CacheAction {
+    /// Key, case, method, resolution, status, wall time and size of every entry.
+    List,
+    /// Remove entries whose solver revision or schema is not this binary's, and unreadable ones.
+    Prune,
 }
 
 fn main() -> ExitCode {
@@ -223,7 +237,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
         Command::Compare { case, out, fresh, run } => {
             let case = ecap_scene::resolve_case(&case)?;
             set_threads(run.threads)?;
-            let dir = report_dir(&case, out);
+            let dir = report_dir(&case, out, run.resolution);
             let summary = compare(&case, &run, &dir, fresh)?;
             println!("report: {}", dir.join("report.md").display());
             println!("gate: {}", summary.gate.message);
@@ -243,7 +257,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
                 }));
             }
             set_threads(run.threads)?;
-            let dir = report_dir(&case, out);
+            let dir = report_dir(&case, out, run.resolution);
             let summary = compare(&case, &run, &dir, false)?;
             let tol = tolerance.unwrap_or(case.file.gate.tip_height_rel_tolerance);
             match ecap_compare::gate::gate(&summary, tol) {
@@ -287,12 +301,11 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
                 }
                 ladders.push((m, ladder));
             }
-            let base = report_dir(&case, None);
-            let dir = out.unwrap_or_else(|| base.join("sweep"));
+            let dir = out.unwrap_or_else(|| out_root().join(&case.file.name).join("sweep"));
             let (sweep, _) = ecap_bench::studies::sweep(
                 &case,
                 &ladders,
-                &base.join("cache"),
+                &ecap_bench::cache::default_dir(),
                 study.jobs,
                 study.threads(),
                 study.quiet,
@@ -305,8 +318,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             let case = match ecap_scene::resolve_any(&case)? {
                 AnyCase::Ecap(c) => *c,
                 AnyCase::Rings(rings) => {
-                    let dir = out
-                        .unwrap_or_else(|| PathBuf::from("reports").join(&rings.file.name).join("stability"));
+                    let dir = out.unwrap_or_else(|| out_root().join(&rings.file.name).join("stability"));
                     let rows = ecap_bench::rings_study::rings_stability(
                         &rings,
                         &dir,
@@ -321,11 +333,10 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
                     return Ok(ExitCode::SUCCESS);
                 }
             };
-            let base = report_dir(&case, None);
-            let dir = out.unwrap_or_else(|| base.join("stability"));
+            let dir = out.unwrap_or_else(|| out_root().join(&case.file.name).join("stability"));
             let rows = ecap_bench::studies::stability(
                 &case,
-                &base.join("cache"),
+                &ecap_bench::cache::default_dir(),
                 study.jobs,
                 study.threads(),
                 study.quiet,
@@ -334,18 +345,22 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             println!("stability: {}", dir.join("table.md").display());
             Ok(ExitCode::SUCCESS)
         }
-        Command::Reproduce { paper: _, fresh, reuse_cache, run } => {
+        Command::Reproduce { paper: _, fresh, out, run } => {
             set_threads(run.threads)?;
             let opts = ecap_bench::reproduce::Options {
                 resolution: run.resolution.into(),
                 quiet: run.quiet,
                 fresh,
-                reuse_cache,
-                reports: PathBuf::from("reports"),
+                reports: out,
+                cache: ecap_bench::cache::default_dir(),
             };
             let out = ecap_bench::reproduce::reproduce_fagan2012(&opts)?;
             println!("report: {} ({:.0} s)", out.report.display(), out.wall_s);
             Ok(if out.all_completed { ExitCode::SUCCESS } else { ExitCode::from(1) })
+        }
+        Command::Cache { action } => {
+            cache_command(action)?;
+            Ok(ExitCode::SUCCESS)
         }
         Command::Cases => {
             list_cases();
@@ -376,9 +391,8 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             }
             let opts = runner::RunOptions { resolution_mm, quiet: run.quiet, fresh: true, cache_dir: None };
             let result = runner::run_method(&case, method, &opts)?;
-            let dir = out.unwrap_or_else(|| {
-                PathBuf::from("reports").join(&case.file.name).join("runs").join(method.name())
-            });
+            let dir =
+                out.unwrap_or_else(|| out_root().join(&case.file.name).join("runs").join(method.name()));
             runner::write_run_outputs(&result, &dir)?;
             let s = result.summary();
             println!(
@@ -402,8 +416,18 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
     }
 }
 
-fn report_dir(case: &Case, out: Option<PathBuf>) -> PathBuf {
-    out.unwrap_or_else(|| PathBuf::from("reports").join(&case.file.name))
+/// Where user runs go by default: `out/`, outside the committed `reports/` references.
+fn out_root() -> PathBuf {
+    PathBuf::from("out")
+}
+
+/// A comparison's folder: `out/<case>/<resolution>` unless given.
+fn report_dir(case: &Case, out: Option<PathBuf>, resolution: ResolutionArg) -> PathBuf {
+    let word = match resolution {
+        ResolutionArg::Coarse => "coarse",
+        ResolutionArg::Paper => "paper",
+    };
+    out.unwrap_or_else(|| out_root().join(&case.file.name).join(word))
 }
 
 /// Runs (or loads) both methods at the named resolution and writes the report.
@@ -414,7 +438,7 @@ fn compare(
     fresh: bool,
 ) -> Result<ecap_compare::summary::ComparisonSummary> {
     let res = case.resolution(run.resolution.into());
-    let cache_dir = Some(dir.join("cache"));
+    let cache_dir = Some(ecap_bench::cache::default_dir());
     let mut results = Vec::new();
     for (method, h) in [(Method::Sph, res.sph_spacing_mm), (Method::Fem, res.fem_element_mm)] {
         let opts =
@@ -435,6 +459,44 @@ fn compare(
     let summary = ecap_compare::report::write_report(case, &results[0], &results[1], dir)
         .with_context(|| format!("writing the report in {}", dir.display()))?;
     Ok(summary)
+}
+
+fn cache_command(action: CacheAction) -> Result<()> {
+    let dir = ecap_bench::cache::default_dir();
+    match action {
+        CacheAction::List => {
+            let entries = ecap_bench::cache::list(&dir)?;
+            println!("cache {} ({} entries)", dir.display(), entries.len());
+            println!(
+                "{:<32} {:<28} {:<6} {:>7} {:<10} {:>9} {:>9} current",
+                "key", "case", "method", "res_mm", "status", "wall_s", "size_kB"
+            );
+            for l in &entries {
+                match &l.entry {
+                    Ok(e) => println!(
+                        "{:<32} {:<28} {:<6} {:>7} {:<10} {:>9.1} {:>9.0} {}",
+                        e.key,
+                        e.result.case,
+                        e.result.method.name(),
+                        e.result.resolution_mm,
+                        e.result.status.name(),
+                        e.result.cost.wall_s,
+                        l.bytes as f64 / 1024.0,
+                        if l.current() { "yes" } else { "no (stale source)" }
+                    ),
+                    Err(why) => println!("{}: unreadable ({why})", l.path.display()),
+                }
+            }
+        }
+        CacheAction::Prune => {
+            let removed = ecap_bench::cache::prune(&dir)?;
+            for p in &removed {
+                println!("removed {}", p.display());
+            }
+            println!("pruned {} entries from {}", removed.len(), dir.display());
+        }
+    }
+    Ok(())
 }
 
 fn list_cases() {

@@ -63,11 +63,10 @@ pub struct Options {
     pub quiet: bool,
     /// Rerun even if a cached result matches.
     pub fresh: bool,
-    /// Use the newest cached run of each method at this resolution even when its key
-    /// differs (the binary changed): re-renders the report without rerunning.
-    pub reuse_cache: bool,
-    /// The reports folder (`reports`).
+    /// The reports root: `<reports>/fagan2012/` and `<reports>/<case>/`.
     pub reports: PathBuf,
+    /// The run cache folder.
+    pub cache: PathBuf,
 }
 
 /// One case with both runs and their comparison.
@@ -117,23 +116,6 @@ fn resolution_word(r: ResolutionName) -> &'static str {
     }
 }
 
-/// The newest cached result of `method` at `resolution_mm` in `dir`, whatever its key.
-fn newest_cached(dir: &Path, method: Method, resolution_mm: f64) -> Option<RunResult> {
-    let prefix = format!("{}-{}-", method.name(), resolution_mm);
-    let mut files: Vec<(std::time::SystemTime, PathBuf)> = std::fs::read_dir(dir)
-        .ok()?
-        .flatten()
-        .filter(|e| {
-            let n = e.file_name().to_string_lossy().into_owned();
-            n.starts_with(&prefix) && n.ends_with(".json")
-        })
-        .filter_map(|e| Some((e.metadata().ok()?.modified().ok()?, e.path())))
-        .collect();
-    files.sort();
-    let (_, path) = files.pop()?;
-    serde_json::from_str(&std::fs::read_to_string(path).ok()?).ok()
-}
-
 /// Runs (or loads) both methods of every case and writes each case's report.
 pub fn run_cases(opts: &Options) -> Result<Vec<CaseRuns>> {
     let mut out = Vec::new();
@@ -146,25 +128,17 @@ pub fn run_cases(opts: &Options) -> Result<Vec<CaseRuns>> {
         for (j, (method, h)) in
             [(Method::Sph, res.sph_spacing_mm), (Method::Fem, res.fem_element_mm)].into_iter().enumerate()
         {
-            let cache_dir = dir.join("cache");
             if !opts.quiet {
                 eprintln!("[{}/6] {name} {method} at {h} mm", 2 * k + j + 1);
             }
             let t0 = Instant::now();
-            let cached =
-                if opts.reuse_cache && !opts.fresh { newest_cached(&cache_dir, method, h) } else { None };
-            let r = match cached {
-                Some(r) => r,
-                None => {
-                    let ro = RunOptions {
-                        resolution_mm: h,
-                        quiet: opts.quiet,
-                        fresh: opts.fresh,
-                        cache_dir: Some(cache_dir),
-                    };
-                    run_method(&case, method, &ro).with_context(|| format!("{name}: {method} run"))?
-                }
+            let ro = RunOptions {
+                resolution_mm: h,
+                quiet: opts.quiet,
+                fresh: opts.fresh,
+                cache_dir: Some(opts.cache.clone()),
             };
+            let r = run_method(&case, method, &ro).with_context(|| format!("{name}: {method} run"))?;
             let elapsed = t0.elapsed().as_secs_f64();
             reused[j] = elapsed < 0.5 * r.cost.wall_s;
             eprintln!(
@@ -1720,7 +1694,7 @@ fn markdown(ctx: &Ctx, figs: &Figures, wall_s: f64) -> String {
         md,
         "\nThe six solves took {:.0} s ({:.1} min) of wall time in all on this machine ({} threads); this \
          invocation of `reproduce` took {:.0} s including the reports (runs marked *cached* were reused from \
-         `reports/<case>/cache/`, which is keyed by the case, the settings and the executable).\n",
+         the run cache, keyed by the case's scene, the method's settings and the solver's source).\n",
         solve,
         solve / 60.0,
         ctx.psi45.sph.cost.threads,

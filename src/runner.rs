@@ -4,7 +4,6 @@ use anyhow::{Context, Result};
 use ecap_scene::io::write_atomic;
 use ecap_scene::{Case, Method, Progress, RunResult};
 use indicatif::{ProgressBar, ProgressStyle};
-use std::hash::{Hash, Hasher};
 use std::path::{Path, PathBuf};
 
 /// How to run: resolution override, threads, output and cache behaviour.
@@ -16,7 +15,7 @@ pub struct RunOptions {
     pub quiet: bool,
     /// Ignore cached results.
     pub fresh: bool,
-    /// Cache folder (`None`: no caching).
+    /// Cache folder (`None`: no caching; see [`crate::cache`]).
     pub cache_dir: Option<PathBuf>,
 }
 
@@ -48,45 +47,29 @@ impl Progress for Bar {
     }
 }
 
-/// Cache key: the case as written, the method, its settings at this resolution, and the
-/// running executable (so a rebuilt solver never reuses a stale result).
-fn cache_key(case: &Case, method: Method, resolution_mm: f64) -> Result<String> {
-    let mut h = std::collections::hash_map::DefaultHasher::new();
-    toml::to_string(&case.file).context("serialising the case for the cache key")?.hash(&mut h);
-    method.name().hash(&mut h);
-    resolution_mm.to_bits().hash(&mut h);
-    if let Ok(exe) = std::env::current_exe()
-        && let Ok(bytes) = std::fs::read(exe)
-    {
-        bytes.hash(&mut h);
-    }
-    Ok(format!("{:016x}", h.finish()))
-}
-
 /// Runs `method` on `case` (or loads the cached result) in the current rayon pool.
 pub fn run_method(case: &Case, method: Method, opts: &RunOptions) -> Result<RunResult> {
-    let name = &case.file.name;
-    let cache_file = match &opts.cache_dir {
-        Some(dir) => Some(dir.join(format!(
-            "{}-{}-{}.json",
-            method.name(),
-            opts.resolution_mm,
-            cache_key(case, method, opts.resolution_mm)?
-        ))),
-        None => None,
-    };
-    if let Some(path) = &cache_file
+    let key = crate::cache::key(case, method, opts.resolution_mm)?;
+    if let Some(dir) = &opts.cache_dir
         && !opts.fresh
-        && path.is_file()
     {
-        let text = std::fs::read_to_string(path)?;
-        if let Ok(result) = serde_json::from_str::<RunResult>(&text) {
-            if !opts.quiet {
-                eprintln!("{method}: reusing cached result {}", path.display());
+        match crate::cache::load(dir, &key) {
+            crate::cache::Lookup::Hit(result) => {
+                if !opts.quiet {
+                    eprintln!(
+                        "{method}: reusing cached run {}",
+                        crate::cache::entry_path(dir, &key).display()
+                    );
+                }
+                return Ok(*result);
             }
-            return Ok(result);
+            crate::cache::Lookup::Corrupt(why) => {
+                eprintln!("{method}: cache entry not trusted, rerunning: {why}");
+            }
+            crate::cache::Lookup::Miss => {}
         }
     }
+    let name = &case.file.name;
     let bar = Bar::new(method.name(), case.scene.stroke, opts.quiet);
     let result = match method {
         Method::Sph => {
@@ -101,11 +84,10 @@ pub fn run_method(case: &Case, method: Method, opts: &RunOptions) -> Result<RunR
         }
     };
     bar.finish();
-    if let Some(path) = &cache_file
+    if let Some(dir) = &opts.cache_dir
         && result.status != ecap_scene::Status::NotImplemented
     {
-        write_atomic(path, &serde_json::to_vec(&result)?)
-            .with_context(|| format!("writing the cache {}", path.display()))?;
+        crate::cache::store(dir, &key, &result)?;
     }
     Ok(result)
 }

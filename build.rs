@@ -1,0 +1,21 @@
+//! Bakes the solver revisions (content hashes of `scene/`+`sph/` and `scene/`+`fem/`) into the
+//! binary, so the run cache survives rebuilds of everything else.
+
+#[path = "src/revision.rs"]
+mod revision;
+
+use std::path::Path;
+
+fn main() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    for (var, crates) in
+        [("ECAP_SPH_REVISION", revision::SPH_SOURCES), ("ECAP_FEM_REVISION", revision::FEM_SOURCES)]
+    {
+        for c in crates {
+            println!("cargo::rerun-if-changed={}", root.join(c).join("src").display());
+            println!("cargo::rerun-if-changed={}", root.join(c).join("Cargo.toml").display());
+        }
+        let rev = revision::source_revision(root, crates).expect("reading the solver sources");
+        println!("cargo::rustc-env={var}={rev}");
+    }
+}

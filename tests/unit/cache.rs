@@ -1,0 +1,105 @@
+//! The run cache: keys follow what decides a result, entries are never trusted half-written.
+
+use ecap_bench::cache::{self, Lookup};
+use ecap_bench::revision::{FEM_SOURCES, SPH_SOURCES, source_revision};
+use ecap_scene::{Method, RunResult, Status};
+use std::path::Path;
+
+fn copy_tree(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap().flatten() {
+        let target = to.join(e.file_name());
+        if e.file_type().unwrap().is_dir() {
+            copy_tree(&e.path(), &target);
+        } else {
+            std::fs::copy(e.path(), target).unwrap();
+        }
+    }
+}
+
+fn touch(path: &Path) {
+    let mut text = std::fs::read_to_string(path).unwrap();
+    text.push_str("\n// changed\n");
+    std::fs::write(path, text).unwrap();
+}
+
+/// Issue 14: a rebuild after a change to `compare/` keeps both solver revisions (so every
+/// cached run is reused); a change to `sph/` changes the SPH revision only.
+#[test]
+fn issue14_revisions_follow_the_solver_sources_only() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let tmp = tempfile::tempdir().unwrap();
+    for c in ["scene", "sph", "fem", "compare"] {
+        copy_tree(&root.join(c).join("src"), &tmp.path().join(c).join("src"));
+        std::fs::copy(root.join(c).join("Cargo.toml"), tmp.path().join(c).join("Cargo.toml")).unwrap();
+    }
+    let revs = || {
+        (source_revision(tmp.path(), SPH_SOURCES).unwrap(), source_revision(tmp.path(), FEM_SOURCES).unwrap())
+    };
+    let (sph0, fem0) = revs();
+    assert_eq!(sph0, source_revision(root, SPH_SOURCES).unwrap(), "the copy hashes as the tree");
+    assert_eq!(sph0, cache::revision(Method::Sph), "the binary's revision is the source's");
+    assert_eq!(fem0, cache::revision(Method::Fem));
+
+    touch(&tmp.path().join("compare/src/lib.rs"));
+    assert_eq!(revs(), (sph0.clone(), fem0.clone()), "compare/ changed: no solver revision moves");
+
+    touch(&tmp.path().join("sph/src/lib.rs"));
+    let (sph1, fem1) = revs();
+    assert_ne!(sph1, sph0, "sph/ changed: the SPH revision moves");
+    assert_eq!(fem1, fem0, "sph/ changed: the FEM revision stays");
+
+    std::fs::write(tmp.path().join("scene/src/new_module.rs"), "//! new\n").unwrap();
+    let (sph2, fem2) = revs();
+    assert!(sph2 != sph1 && fem2 != fem1, "a new file in scene/ moves both");
+}
+
+/// The key ignores what does not decide a result (gate, references, description) and
+/// follows what does (the scene, the method's settings, the resolution, the revision).
+#[test]
+fn issue14_keys_follow_the_scene_and_settings() {
+    let case = ecap_scene::resolve_case("fagan2012-psi45").unwrap();
+    let k = |c: &ecap_scene::Case, m, h| cache::key(c, m, h).unwrap();
+    let base = k(&case, Method::Sph, 0.625);
+    assert_eq!(base.len(), 32);
+    let mut c = case.clone();
+    c.file.gate.tip_height_rel_tolerance = 0.01;
+    c.file.description = "edited".into();
+    c.file.references.clear();
+    assert_eq!(k(&c, Method::Sph, 0.625), base);
+    assert_ne!(k(&case, Method::Sph, 0.5), base);
+    assert_ne!(k(&case, Method::Fem, 0.625), base);
+    let mut c = case.clone();
+    c.file.process.piston_speed_mm_s *= 2.0;
+    assert_ne!(k(&c, Method::Sph, 0.625), base);
+    let mut c = case.clone();
+    c.file.fem.penalty *= 2.0;
+    assert_eq!(k(&c, Method::Sph, 0.625), base, "FEM settings do not key an SPH run");
+    assert_ne!(k(&c, Method::Fem, 0.625), k(&case, Method::Fem, 0.625));
+    assert_ne!(cache::key_with_revision(&case, Method::Sph, 0.625, "other").unwrap(), base);
+}
+
+/// A truncated or mislabelled entry is reported, never returned as a result.
+#[test]
+fn issue14_corrupt_entries_are_not_trusted() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut r = RunResult::not_implemented(Method::Fem, "x", 1.0, 10.0);
+    r.status = Status::Completed;
+    r.reason.clear();
+    let key = "0123456789abcdef0123456789abcdef";
+    assert!(matches!(cache::load(dir.path(), key), Lookup::Miss));
+    cache::store(dir.path(), key, &r).unwrap();
+    match cache::load(dir.path(), key) {
+        Lookup::Hit(back) => assert_eq!(*back, r),
+        _ => panic!("a stored entry is found"),
+    }
+    let path = cache::entry_path(dir.path(), key);
+    let bytes = std::fs::read(&path).unwrap();
+    std::fs::write(&path, &bytes[..bytes.len() / 2]).unwrap();
+    assert!(matches!(cache::load(dir.path(), key), Lookup::Corrupt(_)), "truncated");
+    let other = "ffffffffffffffffffffffffffffffff";
+    std::fs::write(cache::entry_path(dir.path(), other), &bytes).unwrap();
+    assert!(matches!(cache::load(dir.path(), other), Lookup::Corrupt(_)), "stored under another key");
+    let removed = cache::prune(dir.path()).unwrap();
+    assert_eq!(removed.len(), 1, "the truncated entry is pruned: {removed:?}");
+}
