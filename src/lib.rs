@@ -2,7 +2,6 @@
 //! comparison command, the resolution and stability studies and the colliding rings.
 
 pub mod cache;
-pub mod convergence;
 pub mod reproduce;
 pub mod reproduce_figures;
 pub mod revision;

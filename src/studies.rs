@@ -1,9 +1,9 @@
 //! The studies of SPEC §6: a resolution ladder per method (speed against accuracy) and a
 //! matrix of variants that probe where each method fails.
 
-use crate::convergence::{Richardson, richardson};
 use crate::runner::{RunOptions, run_method};
 use anyhow::{Context, Result};
+use ecap_compare::convergence::{Estimate, ReferenceFile, Richardson, grid_convergence, richardson};
 use ecap_compare::metrics::{MetricSettings, method_metrics};
 use ecap_scene::{Case, Element, Method, RunResult, RunSummary, Status};
 use serde::Serialize;
@@ -95,6 +95,18 @@ pub struct Sweep {
     pub orders: Vec<Order>,
     /// Reference value of each metric (analytical or paper), with its source.
     pub references: BTreeMap<String, (f64, String)>,
+    /// Each method's converged estimate of each metric (GCI), written as `reference.json`.
+    pub estimates: ReferenceFile,
+}
+
+/// Metrics whose converged value the sweep estimates (the field difference has none).
+pub const ESTIMATED_METRICS: &[&str] = &["tip_height_mm", "abcd_strain", "mean_force_n_per_mm"];
+
+impl Sweep {
+    /// The converged FEM estimate of `metric`, the reference both methods are measured against.
+    pub fn fem_reference(&self, metric: &str) -> Option<&Estimate> {
+        self.estimates.get("fem", metric)
+    }
 }
 
 /// Runs `jobs` closures at a time, each in its own rayon pool of `threads_each` threads;
@@ -191,6 +203,7 @@ pub fn sweep(
     let mut rungs = Vec::new();
     let mut orders = Vec::new();
     let mut all_refs = BTreeMap::new();
+    let mut estimates = ReferenceFile { case: case.file.name.clone(), ..Default::default() };
     for (method, _) in ladders {
         let idx: Vec<usize> = (0..plan.len()).filter(|&i| plan[i].0 == *method).collect();
         let finest = idx
@@ -253,11 +266,31 @@ pub fn sweep(
                 .collect();
             orders.push(Order { method: *method, metric: key.to_string(), fit: richardson(&pts) });
         }
+        for key in ESTIMATED_METRICS {
+            let pts: Vec<(f64, f64)> = idx
+                .iter()
+                .zip(&heads)
+                .filter(|(i, _)| results[**i].status == Status::Completed)
+                .filter_map(|(i, h)| Some((plan[*i].1, h.get(key)?)))
+                .collect();
+            if let Some(e) = grid_convergence(&pts) {
+                estimates.estimates.entry(method.name().to_string()).or_default().insert(key.to_string(), e);
+            }
+        }
         for (k, v) in refs {
             all_refs.insert(format!("{}:{k}", method.name()), v);
         }
     }
-    Ok((Sweep { case: case.file.name.clone(), rungs, orders, references: all_refs }, results))
+    // Where the FEM has converged estimates, both methods are measured against them: the
+    // analytical values are bounds or estimates, not values to converge to.
+    for r in &mut rungs {
+        for key in ESTIMATED_METRICS {
+            if let (Some(e), Some(v)) = (estimates.get("fem", key), r.metrics.get(key)) {
+                r.error_vs_reference.insert(key.to_string(), e.error(v));
+            }
+        }
+    }
+    Ok((Sweep { case: case.file.name.clone(), rungs, orders, references: all_refs, estimates }, results))
 }
 
 fn field_sampler(r: &RunResult) -> Option<ecap_compare::field::FieldSampler> {

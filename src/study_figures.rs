@@ -28,6 +28,9 @@ pub struct ErrorCostFigure {
     pub metric: String,
     /// Name of the reference value (right panel), if any.
     pub reference: Option<String>,
+    /// The reference's own relative uncertainty (its GCI), drawn as a line on the right panel:
+    /// errors below it cannot be told from zero.
+    pub band: Option<f64>,
     /// The runs.
     pub points: Vec<CostPoint>,
 }
@@ -65,9 +68,10 @@ impl ErrorCostFigure {
         area: &DrawingArea<DB, Shift>,
         title: &str,
         pick: impl Fn(&CostPoint) -> Option<f64>,
+        band: Option<f64>,
     ) -> Result<(), String> {
         let (tx0, tx1) = log_range(self.points.iter().map(|p| p.wall_s));
-        let (ey0, ey1) = log_range(self.points.iter().filter_map(&pick));
+        let (ey0, ey1) = log_range(self.points.iter().filter_map(&pick).chain(band));
         let mut chart = ChartBuilder::on(area)
             .caption(title, (FONT, 17))
             .margin(12)
@@ -123,6 +127,14 @@ impl ErrorCostFigure {
                 }))
                 .map_err(e2s)?;
         }
+        if let Some(b) = band.filter(|b| *b > 0.0) {
+            let grey = RGBColor(110, 110, 110);
+            chart
+                .draw_series(DashedLineSeries::new([(tx0, b), (tx1, b)], 8, 5, grey.stroke_width(2)))
+                .map_err(e2s)?
+                .label("reference uncertainty (GCI)")
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], grey.stroke_width(2)));
+        }
         chart
             .configure_series_labels()
             .position(SeriesLabelPosition::UpperRight)
@@ -144,9 +156,9 @@ impl Figure for ErrorCostFigure {
         root.fill(&WHITE).map_err(e2s)?;
         let root = root.titled(&format!("{}: error against cost", self.metric), (FONT, 22)).map_err(e2s)?;
         let (l, r) = root.split_horizontally(650);
-        self.panel(&l, "against the method's finest run", |p| p.vs_finest)?;
+        self.panel(&l, "against the method's finest run", |p| p.vs_finest, None)?;
         match &self.reference {
-            Some(name) => self.panel(&r, &format!("against the reference: {name}"), |p| p.vs_reference)?,
+            Some(name) => self.panel(&r, &format!("against {name}"), |p| p.vs_reference, self.band)?,
             None => {
                 r.draw(&Text::new("no analytical or paper value", (150, 250), (FONT, 16))).map_err(e2s)?;
             }

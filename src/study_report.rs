@@ -17,6 +17,7 @@ fn opt(v: Option<f64>, digits: usize) -> String {
 pub fn write_sweep(sweep: &Sweep, dir: &Path) -> Result<()> {
     std::fs::create_dir_all(dir)?;
     write_atomic(&dir.join("sweep.json"), &serde_json::to_vec_pretty(sweep)?)?;
+    write_atomic(&dir.join("reference.json"), &serde_json::to_vec_pretty(&sweep.estimates)?)?;
 
     let mut csv = csv::Writer::from_writer(Vec::new());
     csv.write_record([
@@ -62,8 +63,9 @@ pub fn write_sweep(sweep: &Sweep, dir: &Path) -> Result<()> {
     writeln!(
         md,
         "Each method at each rung of its ladder. Errors are relative, against the method's own finest \
-         completed run (left panels, circles SPH, triangles FEM) and against the analytical or paper value \
-         (right panels) where one exists.\n"
+         completed run (left panels, circles SPH, triangles FEM) and (right panels) against the converged FEM \
+         value of the metric (below) with its uncertainty drawn dashed, or, where the sweep has none, against the \
+         analytical or paper value.\n"
     )?;
     writeln!(
         md,
@@ -108,15 +110,52 @@ pub fn write_sweep(sweep: &Sweep, dir: &Path) -> Result<()> {
             }
         }
     }
+    writeln!(md, "\n## Converged values and their uncertainty (Roache's GCI, `reference.json`)\n")?;
+    writeln!(
+        md,
+        "From the three finest completed rungs: the observed order p, the Richardson value, and \
+         GCI_fine = 1.25 |f2 − f1| / |f1| / (r^p − 1), the relative band around the finest value that holds \
+         the converged one. With no order (two rungs, or oscillating ones) the band is three times the \
+         spread. *Asymptotic* means monotone with {} ≤ p ≤ {}; otherwise the reference is the finest value and the band \
+         is only indicative. `compare` reads the FEM values as the reference.\n",
+        ecap_compare::convergence::ASYMPTOTIC_ORDERS.0,
+        ecap_compare::convergence::ASYMPTOTIC_ORDERS.1
+    )?;
+    writeln!(
+        md,
+        "| method | metric | finest (h mm) | order p | Richardson | GCI_fine | band | Roache ratio | asymptotic | reference |"
+    )?;
+    writeln!(md, "|---|---|---|---|---|---|---|---|---|---|")?;
+    for (method, per) in &sweep.estimates.estimates {
+        for (metric, e) in per {
+            writeln!(
+                md,
+                "| {method} | {metric} | {:.4} ({}) | {} | {} | {:.2} % | [{:.4}, {:.4}] | {} | {} | {:.4} |",
+                e.finest,
+                e.finest_h_mm,
+                opt(e.order, 2),
+                opt(e.extrapolated, 4),
+                100.0 * e.gci_fine,
+                e.band[0],
+                e.band[1],
+                opt(e.asymptotic_ratio, 3),
+                if e.asymptotic { "yes" } else { "no" },
+                e.value
+            )?;
+        }
+    }
     if !sweep.references.is_empty() {
-        writeln!(md, "\n## Reference values\n")?;
+        writeln!(md, "\n## Analytical and paper values\n")?;
         for (k, (v, src)) in &sweep.references {
             writeln!(md, "- `{k}` = {v:.4} ({src})")?;
         }
     }
     writeln!(md, "\n## Charts\n")?;
     for (key, label) in HEADLINE_METRICS {
-        let reference = if *key == "field_l2_vs_finest" {
+        let fem_ref = sweep.fem_reference(key);
+        let reference = if let Some(e) = fem_ref {
+            Some(format!("the converged FEM value {}", e.describe(3)))
+        } else if *key == "field_l2_vs_finest" {
             None
         } else {
             let per_method: Vec<String> = ["sph", "fem"]
@@ -139,6 +178,7 @@ pub fn write_sweep(sweep: &Sweep, dir: &Path) -> Result<()> {
         let fig = ErrorCostFigure {
             metric: label.to_string(),
             reference,
+            band: fem_ref.map(|e| e.gci_fine),
             points: sweep
                 .rungs
                 .iter()

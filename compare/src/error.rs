@@ -28,6 +28,14 @@ pub enum CompareError {
         /// The cause.
         message: String,
     },
+    /// A sweep's `reference.json` could not be read.
+    #[error("cannot read the reference {path}: {message}")]
+    Reference {
+        /// The path.
+        path: String,
+        /// The cause.
+        message: String,
+    },
     /// The summary could not be serialised.
     #[error("cannot serialise the summary: {0}")]
     Json(#[from] serde_json::Error),

@@ -10,6 +10,7 @@
 
 pub mod abcd;
 pub mod atomic;
+pub mod convergence;
 pub mod effective_angle;
 pub mod error;
 pub mod field;
