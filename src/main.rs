@@ -618,11 +618,28 @@ fn print_check(case: &Case) {
     println!("analytical (phi, psi of the die)");
     let (phi, psi) = (s.die.phi, s.die.psi);
     println!(
-        "  Iwahashi strain {:.4}, Alkorta-Gil Sevillano (Goforth) strain {:.4}, slip-line pressure {:.1} MPa ({:.0} N/mm)",
+        "  Iwahashi strain {:.4}, Alkorta-Gil Sevillano (Goforth) strain {:.4}",
         ecap_scene::iwahashi1996::iwahashi_strain(phi, psi),
         ecap_scene::iwahashi1996::alkorta_strain(phi, psi),
-        ecap_scene::iwahashi1996::slip_line_pressure(m.yield_stress),
-        ecap_scene::iwahashi1996::slip_line_pressure(m.yield_stress) * s.die.width
+    );
+    let b = ecap_scene::iwahashi1996::pressure_bound(
+        phi,
+        psi,
+        s.die.r_inner,
+        m.yield_stress,
+        m.hardening_modulus,
+    );
+    println!(
+        "  pressing pressure {}: {:.1} MPa ({:.0} N/mm), {}{}",
+        b.name,
+        b.pressure,
+        b.pressure * s.die.width,
+        if b.exact { "exact (slip-line solution)" } else { "upper bound" },
+        if m.hardening_modulus > 0.0 {
+            " of the perfectly plastic billet (H > 0 raises the force)"
+        } else {
+            ""
+        }
     );
     for (label, r) in [("coarse", &f.resolution.coarse), ("paper", &f.resolution.paper)] {
         let nx = (s.billet_width / r.sph_spacing_mm).round() as usize;

@@ -41,3 +41,35 @@ pub fn effective_outer_angle(width: f64, d: f64, phi: f64) -> f64 {
     let r = (width * width + (width - d) * (width - d)).sqrt();
     2.0 * (width / r).asin() - phi
 }
+
+/// The pressing-pressure bound of SPEC §5.7 for a perfectly plastic, frictionless billet.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PressureBound {
+    /// The bound on the steady piston pressure, MPa.
+    pub pressure: f64,
+    /// Whose solution it is.
+    pub name: &'static str,
+    /// Exact (the slip-line solution of a sharp 90° die, H = 0) or only an upper bound.
+    pub exact: bool,
+}
+
+/// `p <= k (2 cot((phi + psi)/2) + psi)`, `k = sigma_y0 / sqrt 3` (MPa): Segal's single
+/// shear plane `2k cot(phi/2)` for a sharp outer corner, Alkorta & Gil Sevillano's upper
+/// bound for an outer arc. Exact only for phi = 90°, psi = 0, a sharp inner corner and no
+/// hardening, where the shear plane meets both walls at 45°.
+pub fn pressure_bound(
+    phi: f64,
+    psi: f64,
+    inner_radius: f64,
+    yield_stress: f64,
+    hardening: f64,
+) -> PressureBound {
+    let k = yield_stress / 3f64.sqrt();
+    let pressure = k * (2.0 / (0.5 * (phi + psi)).tan() + psi);
+    let sharp = psi.abs() < 1e-12;
+    let exact =
+        sharp && (phi - std::f64::consts::FRAC_PI_2).abs() < 1e-9 && inner_radius == 0.0 && hardening == 0.0;
+    let name =
+        if sharp { "Segal single shear plane 2k cot(phi/2)" } else { "Alkorta & Gil Sevillano upper bound" };
+    PressureBound { pressure, name, exact }
+}

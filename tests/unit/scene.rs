@@ -397,3 +397,19 @@ fn piston_motion_ramps_then_runs_at_the_case_speed() {
         assert!((m.time_at(m.travel(t)) - t).abs() < 1e-12 * (1.0 + t / tr) * tr);
     }
 }
+
+/// Issue 11: the force bounds of SPEC §5.7, labelled exact only for the sharp 90° die.
+#[test]
+fn issue11_pressure_bounds_of_spec_5_7() {
+    use ecap_scene::iwahashi1996::pressure_bound;
+    let (phi, s0) = (90f64.to_radians(), 400.0);
+    let k = s0 / 3f64.sqrt();
+    let sharp = pressure_bound(phi, 0.0, 0.0, s0, 0.0);
+    assert!(sharp.exact && (sharp.pressure * W - 5774.0).abs() < 1.0, "{sharp:?}");
+    let arc = pressure_bound(phi, 45f64.to_radians(), 0.0, s0, 0.0);
+    assert!(!arc.exact && (arc.pressure * W - 4660.0).abs() < 2.0, "SPEC: 4,660 N/mm, {arc:?}");
+    let wide = pressure_bound(120f64.to_radians(), 0.0, 0.0, s0, 0.0);
+    assert!(!wide.exact && (wide.pressure - 2.0 * k / 3f64.sqrt()).abs() < 1e-9, "2k cot 60°: {wide:?}");
+    assert!(!pressure_bound(phi, 0.0, 1.0, s0, 0.0).exact, "a fillet is not the slip-line die");
+    assert!(!pressure_bound(phi, 0.0, 0.0, s0, 1860.0).exact, "hardening is not the slip-line billet");
+}
