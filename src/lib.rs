@@ -2,6 +2,8 @@
 //! comparison command, the resolution and stability studies and the colliding rings.
 
 pub mod cache;
+pub mod estimate;
+pub mod plan;
 pub mod reproduce;
 pub mod reproduce_figures;
 pub mod revision;

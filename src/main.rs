@@ -1,6 +1,7 @@
 //! `ecap-bench`: equal channel angular pressing of a plane-strain billet through SPH and
 //! an implicit FEM reference, side by side.
 
+use ecap_bench::plan::Needed;
 use ecap_bench::runner;
 
 use anyhow::{Context, Result};
@@ -90,6 +91,27 @@ impl StudyArgs {
     }
 }
 
+/// Planning a study instead of running it (for a cluster), or running what is missing.
+#[derive(clap::Args, Debug, Clone)]
+struct PlanArgs {
+    /// Write the runs the study needs to FILE (one JSON object a line) and run none of them.
+    #[arg(long, value_name = "FILE")]
+    plan: Option<PathBuf>,
+    /// With --plan: also write a SLURM job-array script to FILE and its render job to FILE with
+    /// `.render` before the extension.
+    #[arg(long, value_name = "FILE", requires = "plan")]
+    slurm: Option<PathBuf>,
+    /// With --slurm: array tasks running at once.
+    #[arg(long, default_value_t = 8)]
+    max_parallel: usize,
+    /// With --slurm: CPUs per array task.
+    #[arg(long, default_value_t = 2)]
+    cpus_per_task: usize,
+    /// Run the runs that are not in the cache (without it the command lists them and exits 1).
+    #[arg(long)]
+    run_missing: bool,
+}
+
 #[derive(Subcommand, Debug)]
 enum Command {
     /// List the bundled cases and the user cases under ./cases.
@@ -162,6 +184,8 @@ enum Command {
         out: Option<PathBuf>,
         #[command(flatten)]
         study: StudyArgs,
+        #[command(flatten)]
+        planning: PlanArgs,
     },
     /// Reproduce a paper: run its bundled cases through both methods (cached), write each
     /// case's report and the reproduction report <out>/<paper>/report.md with figures.
@@ -177,6 +201,8 @@ enum Command {
         out: PathBuf,
         #[command(flatten)]
         run: RunArgs,
+        #[command(flatten)]
+        planning: PlanArgs,
     },
     /// Where each method fails: a declared matrix of variants (SPH without artificial
     /// stress or viscosity, CFL x2 and x4, W/6 spacing; FEM plain Q4, sharp corner,
@@ -190,6 +216,22 @@ enum Command {
         out: Option<PathBuf>,
         #[command(flatten)]
         study: StudyArgs,
+        #[command(flatten)]
+        planning: PlanArgs,
+    },
+    /// Run line INDEX of a plan (written by a study's --plan) into the cache: one array task.
+    RunPlan {
+        /// The plan file.
+        plan: PathBuf,
+        /// Line number, from 0.
+        #[arg(long)]
+        index: usize,
+        /// Worker threads (default: all cores). Results do not depend on it.
+        #[arg(long)]
+        threads: Option<usize>,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
     },
     /// The run cache ($ECAP_BENCH_CACHE, default out/cache): list its entries or prune the
     /// ones no current solver source can produce.
@@ -213,7 +255,10 @@ fn main() -> ExitCode {
         Ok(code) => code,
         Err(e) => {
             eprintln!("error: {e:#}");
-            if e.chain().any(|c| c.downcast_ref::<CaseError>().is_some()) {
+            if e.chain().any(|c| {
+                c.downcast_ref::<CaseError>().is_some()
+                    || c.downcast_ref::<ecap_bench::estimate::TooLarge>().is_some()
+            }) {
                 ExitCode::from(2)
             } else {
                 ExitCode::from(1)
@@ -271,7 +316,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
                 }
             }
         }
-        Command::Sweep { case, methods, sph_ladder, fem_ladder, out, study } => {
+        Command::Sweep { case, methods, sph_ladder, fem_ladder, out, study, planning } => {
             let case = ecap_scene::resolve_case(&case)?;
             let mut ladders = Vec::new();
             for m in methods {
@@ -301,6 +346,15 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
                 }
                 ladders.push((m, ladder));
             }
+            let needed: Vec<Needed> = ladders
+                .iter()
+                .flat_map(|(m, l)| {
+                    l.iter().map(|&h| Needed { case: case.clone(), method: *m, resolution_mm: h })
+                })
+                .collect();
+            if let Some(code) = plan_or_check(&needed, &planning, &case.file.name)? {
+                return Ok(code);
+            }
             let dir = out.unwrap_or_else(|| out_root().join(&case.file.name).join("sweep"));
             let (sweep, _) = ecap_bench::studies::sweep(
                 &case,
@@ -314,10 +368,18 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             println!("sweep: {}", dir.join("table.md").display());
             Ok(ExitCode::SUCCESS)
         }
-        Command::Stability { case, out, study } => {
+        Command::Stability { case, out, study, planning } => {
             let case = match ecap_scene::resolve_any(&case)? {
                 AnyCase::Ecap(c) => *c,
                 AnyCase::Rings(rings) => {
+                    if planning.plan.is_some() {
+                        return Err(anyhow::Error::new(CaseError::Invalid {
+                            path: "--plan".into(),
+                            field: "plan".into(),
+                            reason: "the rings study is four one-minute SPH runs: run it without --plan"
+                                .into(),
+                        }));
+                    }
                     let dir = out.unwrap_or_else(|| out_root().join(&rings.file.name).join("stability"));
                     let rows = ecap_bench::rings_study::rings_stability(
                         &rings,
@@ -333,6 +395,13 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
                     return Ok(ExitCode::SUCCESS);
                 }
             };
+            let needed: Vec<Needed> = ecap_bench::studies::stability_matrix(&case)?
+                .into_iter()
+                .map(|(v, c)| Needed { case: c, method: v.method, resolution_mm: v.resolution_mm })
+                .collect();
+            if let Some(code) = plan_or_check(&needed, &planning, &case.file.name)? {
+                return Ok(code);
+            }
             let dir = out.unwrap_or_else(|| out_root().join(&case.file.name).join("stability"));
             let rows = ecap_bench::studies::stability(
                 &case,
@@ -345,7 +414,21 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             println!("stability: {}", dir.join("table.md").display());
             Ok(ExitCode::SUCCESS)
         }
-        Command::Reproduce { paper: _, fresh, out, run } => {
+        Command::Reproduce { paper, fresh, out, run, planning } => {
+            let mut needed = Vec::new();
+            for name in ecap_bench::reproduce::CASES {
+                let case = ecap_scene::resolve_case(name)?;
+                let res = case.resolution(run.resolution.into()).clone();
+                needed.push(Needed {
+                    case: case.clone(),
+                    method: Method::Sph,
+                    resolution_mm: res.sph_spacing_mm,
+                });
+                needed.push(Needed { case, method: Method::Fem, resolution_mm: res.fem_element_mm });
+            }
+            if !fresh && let Some(code) = plan_or_check(&needed, &planning, &paper)? {
+                return Ok(code);
+            }
             set_threads(run.threads)?;
             let opts = ecap_bench::reproduce::Options {
                 resolution: run.resolution.into(),
@@ -358,6 +441,32 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             println!("report: {} ({:.0} s)", out.report.display(), out.wall_s);
             Ok(if out.all_completed { ExitCode::SUCCESS } else { ExitCode::from(1) })
         }
+        Command::RunPlan { plan, index, threads, quiet } => {
+            let lines = ecap_bench::plan::read_plan(&plan)?;
+            let Some(line) = lines.get(index) else {
+                return Err(anyhow::Error::new(CaseError::Invalid {
+                    path: plan.display().to_string(),
+                    field: "--index".into(),
+                    reason: format!(
+                        "the plan has {} lines (0 to {}), got {index}",
+                        lines.len(),
+                        lines.len().saturating_sub(1)
+                    ),
+                }));
+            };
+            set_threads(threads)?;
+            let r = ecap_bench::plan::run_line(line, &ecap_bench::cache::default_dir(), quiet)?;
+            println!(
+                "{}: {} at {:.2}/{:.1} mm in {:.1} s{}",
+                line.describe(),
+                r.status.name(),
+                r.stroke_reached_mm,
+                r.stroke_mm,
+                r.cost.wall_s,
+                if r.reason.is_empty() { String::new() } else { format!(" ({})", r.reason) }
+            );
+            Ok(ExitCode::SUCCESS)
+        }
         Command::Cache { action } => {
             cache_command(action)?;
             Ok(ExitCode::SUCCESS)
@@ -368,7 +477,22 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
         }
         Command::Check { case } => {
             match ecap_scene::resolve_any(&case)? {
-                AnyCase::Ecap(c) => print_check(&c),
+                AnyCase::Ecap(c) => {
+                    print_check(&c);
+                    for name in [ResolutionName::Coarse, ResolutionName::Paper] {
+                        let r = c.resolution(name);
+                        for (method, h) in [(Method::Sph, r.sph_spacing_mm), (Method::Fem, r.fem_element_mm)]
+                        {
+                            ecap_bench::estimate::check_memory(&c, method, h).with_context(|| {
+                                format!(
+                                    "{}: resolution.{}",
+                                    c.origin,
+                                    ecap_bench::reproduce::resolution_word(name)
+                                )
+                            })?;
+                        }
+                    }
+                }
                 AnyCase::Rings(r) => print_check_rings(&r),
             }
             Ok(ExitCode::SUCCESS)
@@ -423,10 +547,7 @@ fn out_root() -> PathBuf {
 
 /// A comparison's folder: `out/<case>/<resolution>` unless given.
 fn report_dir(case: &Case, out: Option<PathBuf>, resolution: ResolutionArg) -> PathBuf {
-    let word = match resolution {
-        ResolutionArg::Coarse => "coarse",
-        ResolutionArg::Paper => "paper",
-    };
+    let word = ecap_bench::reproduce::resolution_word(resolution.into());
     out.unwrap_or_else(|| out_root().join(&case.file.name).join(word))
 }
 
@@ -459,6 +580,97 @@ fn compare(
     let summary = ecap_compare::report::write_report(case, &results[0], &results[1], dir)
         .with_context(|| format!("writing the report in {}", dir.display()))?;
     Ok(summary)
+}
+
+/// `--plan`: writes the plan (and the SLURM scripts) and returns exit 0. Otherwise, when runs
+/// are missing from the cache and `--run-missing` is not given, lists them and returns exit 1.
+fn plan_or_check(needed: &[Needed], p: &PlanArgs, name: &str) -> Result<Option<ExitCode>> {
+    let cache = ecap_bench::cache::default_dir();
+    if let Some(path) = &p.plan {
+        let lines = ecap_bench::plan::write_plan(path, needed)?;
+        let total: f64 = lines.iter().map(|l| l.estimate_s).sum();
+        println!("plan: {} ({} runs, ≈ {:.0} CPU-min estimated)", path.display(), lines.len(), total / 60.0);
+        if let Some(script) = &p.slurm {
+            let abs = |q: &std::path::Path| std::path::absolute(q).map(|a| a.display().to_string());
+            let render: Vec<String> =
+                render_args().iter().map(|a| ecap_bench::plan::shell_quote(a)).collect();
+            let o = ecap_bench::plan::SlurmOptions {
+                name: name.to_string(),
+                max_parallel: p.max_parallel,
+                cpus_per_task: p.cpus_per_task,
+                exe: abs(&std::env::current_exe()?)?,
+                plan: abs(path)?,
+                cache: abs(&cache)?,
+                log_dir: abs(&out_root().join("slurm-logs"))?,
+                render: render.join(" "),
+                workdir: abs(std::path::Path::new("."))?,
+            };
+            let render_path = render_script_path(script);
+            ecap_scene::io::write_atomic(script, ecap_bench::plan::array_script(&lines, &o).as_bytes())?;
+            ecap_scene::io::write_atomic(&render_path, ecap_bench::plan::render_script(&o).as_bytes())?;
+            std::fs::create_dir_all(&o.log_dir)?;
+            println!(
+                "slurm: {} (job array) and {} (render job); on the login node:",
+                script.display(),
+                render_path.display()
+            );
+            println!("  jid=$(sbatch --parsable {})", script.display());
+            println!("  sbatch --dependency=afterok:$jid {}", render_path.display());
+        }
+        return Ok(Some(ExitCode::SUCCESS));
+    }
+    if p.run_missing {
+        return Ok(None);
+    }
+    let missing = ecap_bench::plan::missing(needed, &cache)?;
+    if missing.is_empty() {
+        return Ok(None);
+    }
+    let total: f64 = missing.iter().map(|l| l.estimate_s).sum();
+    eprintln!("{} of {} runs are not in the cache {}:", missing.len(), needed.len(), cache.display());
+    for l in &missing {
+        eprintln!("  {} (≈ {:.0} s on one thread)", l.describe(), l.estimate_s);
+    }
+    eprintln!(
+        "run them here with --run-missing (≈ {:.0} CPU-min), or write a plan with --plan FILE [--slurm FILE]",
+        total / 60.0
+    );
+    Ok(Some(ExitCode::from(1)))
+}
+
+/// `study.sbatch` -> `study.render.sbatch`.
+fn render_script_path(script: &std::path::Path) -> PathBuf {
+    let stem = script.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let ext = script.extension().map(|e| format!(".{}", e.to_string_lossy())).unwrap_or_default();
+    script.with_file_name(format!("{stem}.render{ext}"))
+}
+
+/// This invocation without the planning options: the render job's command.
+fn render_args() -> Vec<String> {
+    let mut out = Vec::new();
+    let mut args = std::env::args().skip(1);
+    out.push(
+        std::env::current_exe().map(|p| p.display().to_string()).unwrap_or_else(|_| "ecap-bench".into()),
+    );
+    while let Some(a) = args.next() {
+        let (flag, inline) = match a.split_once('=') {
+            Some((f, _)) => (f.to_string(), true),
+            None => (a.clone(), false),
+        };
+        match flag.as_str() {
+            "--plan" | "--slurm" | "--max-parallel" | "--cpus-per-task" => {
+                if !inline {
+                    args.next();
+                }
+            }
+            "--run-missing" => {}
+            _ => out.push(a),
+        }
+    }
+    if !out.iter().any(|a| a == "--quiet") {
+        out.push("--quiet".into());
+    }
+    out
 }
 
 fn cache_command(action: CacheAction) -> Result<()> {
@@ -565,6 +777,17 @@ fn print_check_rings(case: &RingsCase) {
     println!("run it with: ecap-bench stability {}", f.name);
 }
 
+/// `12 s`, `7.5 min`, `2.3 h`.
+fn duration(s: f64) -> String {
+    if s < 120.0 {
+        format!("{s:.0} s")
+    } else if s < 7200.0 {
+        format!("{:.1} min", s / 60.0)
+    } else {
+        format!("{:.1} h", s / 3600.0)
+    }
+}
+
 fn print_check(case: &Case) {
     let s = &case.scene;
     let g = s.die.geometry();
@@ -669,6 +892,14 @@ fn print_check(case: &Case) {
             (ex + 1) * (ey + 1),
             2 * (ex + 1) * (ey + 1)
         );
+        for (method, h) in [(Method::Sph, r.sph_spacing_mm), (Method::Fem, r.fem_element_mm)] {
+            let e = ecap_bench::estimate::estimate(case, method, h, 2);
+            println!(
+                "  {method} estimate on 2 threads: ≈ {} wall, ≈ {:.0} MB peak memory",
+                duration(e.wall_s),
+                e.memory_bytes / 1e6
+            );
+        }
     }
     if let Some(b) = &f.regions.abcd {
         println!("regions");

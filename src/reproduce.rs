@@ -109,7 +109,8 @@ pub struct Outcome {
     pub wall_s: f64,
 }
 
-fn resolution_word(r: ResolutionName) -> &'static str {
+/// `coarse` or `paper`.
+pub fn resolution_word(r: ResolutionName) -> &'static str {
     match r {
         ResolutionName::Coarse => "coarse",
         ResolutionName::Paper => "paper",

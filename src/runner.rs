@@ -69,6 +69,7 @@ pub fn run_method(case: &Case, method: Method, opts: &RunOptions) -> Result<RunR
             crate::cache::Lookup::Miss => {}
         }
     }
+    crate::estimate::check_memory(case, method, opts.resolution_mm)?;
     let name = &case.file.name;
     let bar = Bar::new(method.name(), case.scene.stroke, opts.quiet);
     let result = match method {

@@ -86,3 +86,65 @@ fn stability_matrix_fails_sph_at_cfl_x4_and_completes_the_baseline() {
         assert_eq!(r.tip_error_vs_baseline, Some(0.0));
     }
 }
+
+/// Issue 14: a study as a plan. Every line runs into the cache with `run-plan`, after which
+/// nothing is missing and the cached runs are bitwise the runs (JSON round trip included).
+#[test]
+fn issue14_plan_lines_run_into_the_cache_and_nothing_is_missing() {
+    use ecap_bench::plan::{Needed, missing, read_plan, run_line, write_plan};
+    let case = short_case();
+    let dir = out_dir("plan");
+    let cache = dir.join("cache");
+    let needed: Vec<Needed> = [2.0, 1.5]
+        .iter()
+        .map(|&h| Needed { case: case.clone(), method: Method::Fem, resolution_mm: h })
+        .collect();
+    let written = write_plan(&dir.join("plan.jsonl"), &needed).unwrap();
+    let lines = read_plan(&dir.join("plan.jsonl")).unwrap();
+    assert_eq!(lines.len(), 2);
+    assert_eq!(lines[1].key, written[1].key);
+    assert_eq!(missing(&needed, &cache).unwrap().len(), 2);
+    let first = run_line(&lines[0], &cache, true).unwrap();
+    assert_eq!(missing(&needed, &cache).unwrap().len(), 1);
+    run_line(&lines[1], &cache, true).unwrap();
+    assert!(missing(&needed, &cache).unwrap().is_empty());
+    match ecap_bench::cache::load(&cache, &lines[0].key) {
+        ecap_bench::cache::Lookup::Hit(r) => assert!(*r == first, "the cached run is bitwise the run"),
+        _ => panic!("line 0 is cached"),
+    }
+    let mut stale = lines[0].clone();
+    stale.key = "0".repeat(32);
+    assert!(run_line(&stale, &cache, true).is_err(), "a plan from another solver revision is refused");
+}
+
+/// Issue 14: a `run-plan` task killed mid-run leaves nothing a later render trusts: the run
+/// is still missing, and no entry exists under its key.
+#[test]
+fn issue14_a_killed_run_plan_task_leaves_no_trusted_entry() {
+    use ecap_bench::plan::{Needed, missing, write_plan};
+    let case = short_case();
+    let dir = out_dir("killed");
+    let cache = dir.join("cache");
+    let needed = vec![Needed { case, method: Method::Sph, resolution_mm: 1.0 }];
+    let lines = write_plan(&dir.join("plan.jsonl"), &needed).unwrap();
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_ecap-bench"))
+        .args([
+            "run-plan",
+            dir.join("plan.jsonl").to_str().unwrap(),
+            "--index",
+            "0",
+            "--quiet",
+            "--threads",
+            "1",
+        ])
+        .env("ECAP_BENCH_CACHE", &cache)
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    assert!(child.try_wait().unwrap().is_none(), "the SPH run takes longer than 1.5 s");
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(!ecap_bench::cache::entry_path(&cache, &lines[0].key).exists());
+    assert_eq!(missing(&needed, &cache).unwrap().len(), 1);
+}
