@@ -246,7 +246,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             let dir = report_dir(&case, out);
             let summary = compare(&case, &run, &dir, false)?;
             let tol = tolerance.unwrap_or(case.file.gate.tip_height_rel_tolerance);
-            match ecap_compare::gate::gate(&summary, tol) {
+            match ecap_compare::gate::gate(&summary, tol, case.file.gate.front_distance_w) {
                 Ok(msg) => {
                     println!("{msg}");
                     Ok(ExitCode::SUCCESS)
@@ -596,9 +596,11 @@ fn print_check(case: &Case) {
         println!("  ABCD band: {} to {} mm above the initial lower face", b.from_mm, b.to_mm);
     }
     println!(
-        "metrics: tip tolerance {:.3} mm; gate |tip_SPH - tip_FEM|/tip_FEM <= {}",
-        case.tip_tolerance(),
-        f.gate.tip_height_rel_tolerance
+        "metrics: tip depth {} W = {:.3} mm; gate |tip_SPH - tip_FEM|/tip_FEM <= {}{}",
+        case.tip_depth_w(),
+        case.tip_depth_mm(),
+        f.gate.tip_height_rel_tolerance,
+        f.gate.front_distance_w.map_or(String::new(), |t| format!(", mean front distance / W <= {t}"))
     );
     for r in &f.references {
         println!(

@@ -477,7 +477,7 @@ pub fn rows(ctx: &Ctx) -> Vec<Row> {
     let res = ctx.res_text();
     let coarse = ctx.resolution == ResolutionName::Coarse;
     let w = ctx.psi45.case.scene.die.width;
-    let tol_tip = ctx.psi45.case.tip_tolerance();
+    let tol_tip = ctx.psi45.case.tip_depth_mm();
     let deg = |x: f64| x.to_degrees();
     let phi = ctx.psi0.case.scene.die.phi;
 
@@ -1370,7 +1370,7 @@ fn markdown(ctx: &Ctx, figs: &Figures, wall_s: f64) -> String {
          - *Dead-metal zone*: billet material in the outer-corner square [−W, −W/2]² moving slower than {:.0} % \
            of the piston speed; *corner gap*: the area between the die's outer corner and the billet.\n",
         ctx.psi45.case.scene.billet_origin[1],
-        ctx.psi45.case.tip_tolerance(),
+        ctx.psi45.case.tip_depth_mm(),
         ctx.psi0.case.file.regions.abcd.map_or(0.0, |b| b.from_mm),
         ctx.psi0.case.file.regions.abcd.map_or(0.0, |b| b.to_mm),
         100.0 * SLOW

@@ -1,7 +1,8 @@
 //! The report's figures, PNG and SVG from one drawing routine each: strain fields side by
 //! side and their difference (paper Fig. 2), the front end with both outlines and the tip
 //! height marked (Fig. 3), piston force against displacement (Fig. 8), tip height against
-//! stroke. Field figures carry one colour scale with its colour bar; every map shows the die.
+//! stroke and against depth (the front profile). Field figures carry one colour scale with
+//! its colour bar; every map shows the die.
 
 use crate::error::CompareError;
 use crate::field::FieldMap;
@@ -389,8 +390,8 @@ pub struct FrontEndFigure<'a> {
     pub curves: Vec<FrontEndCurve<'a>>,
     /// The die.
     pub die: &'a Die,
-    /// Tip tolerance, mm.
-    pub tip_tolerance_mm: f64,
+    /// Depth of the tip behind the foremost point, mm.
+    pub tip_depth_mm: f64,
     /// Figure title.
     pub title: String,
 }
@@ -482,28 +483,28 @@ impl Figure for FrontEndFigure<'_> {
                 &mut chart,
                 &closed(c.boundary),
                 col.stroke_width(2),
-                Some(format!("{} outline", c.name)),
+                Some(match c.tip {
+                    Some(t) => format!("{} surface, tip height {:.2} mm (bar)", c.name, t.height_mm),
+                    None => format!("{} surface, no tip (not in the exit channel)", c.name),
+                }),
             )?;
             chart
-                .draw_series(c.face.iter().map(|p| Circle::new((p[0], p[1]), 3, col.filled())))
+                .draw_series(c.face.iter().map(|p| Circle::new((p[0], p[1]), 2, col.filled())))
                 .map_err(e2s)?
-                .label(match c.tip {
-                    Some(t) => format!("{} leading face, tip height {:.2} mm (bar)", c.name, t.height_mm),
-                    None => format!("{} leading face, no tip (not in the exit channel)", c.name),
-                })
-                .legend(move |(x, y)| Circle::new((x + 10, y), 3, col.filled()));
+                .label(format!("{} leading face (initial lower face)", c.name))
+                .legend(move |(x, y)| Circle::new((x + 10, y), 2, col.filled()));
             if let Some(t) = c.tip {
                 // The tip height as a dimension line just ahead of the foremost point.
-                let s = t.foremost_mm + (0.35 + 0.35 * k as f64) * self.tip_tolerance_mm.max(0.2);
+                let s = t.foremost_mm + (0.35 + 0.35 * k as f64) * self.tip_depth_mm.max(0.2);
                 let (c0, c1) = (t.cross_range_mm[0], t.cross_range_mm[1]);
-                let tick = 0.25 * self.tip_tolerance_mm.max(0.2);
+                let tick = 0.25 * self.tip_depth_mm.max(0.2);
                 let lines = vec![
                     vec![at(s, c0), at(s, c1)],
                     vec![at(s - tick, c0), at(s + tick, c0)],
                     vec![at(s - tick, c1), at(s + tick, c1)],
                     vec![
-                        at(t.foremost_mm - self.tip_tolerance_mm, c0),
-                        at(t.foremost_mm - self.tip_tolerance_mm, c1),
+                        at(t.foremost_mm - self.tip_depth_mm, c0),
+                        at(t.foremost_mm - self.tip_depth_mm, c1),
                     ],
                 ];
                 for (i, l) in lines.into_iter().enumerate() {
@@ -657,16 +658,21 @@ impl Figure for ForceChart {
     }
 }
 
-/// `(name, colour, [(stroke, tip height)])` of one method.
+/// `(name, colour, [(x, tip height)])` of one method.
 pub type TipCurve<'a> = (&'a str, RGBColor, Vec<(f64, f64)>);
 
-/// Tip height against stroke, both methods.
+/// Tip height against stroke (x = piston displacement) or against depth (x = depth behind
+/// the foremost point: the front profile), both methods.
 pub struct TipFigure<'a> {
-    /// `(name, colour, [(stroke, tip height)])`.
+    /// `(name, colour, [(x, tip height)])`.
     pub curves: Vec<TipCurve<'a>>,
-    /// The case's stroke, mm.
-    pub stroke_mm: f64,
-    /// Published values to mark at the end of the stroke: `(label, value)`.
+    /// Right end of the x axis (the case's stroke, or the deepest profile depth).
+    pub x_max: f64,
+    /// x-axis label.
+    pub x_desc: String,
+    /// A vertical line to mark (the gated depth): `(x, legend text)`.
+    pub x_mark: Option<(f64, String)>,
+    /// Published values marked at the right end of the x axis: `(label, value)`.
     pub paper: Vec<(String, f64)>,
     /// Figure title.
     pub title: String,
@@ -690,12 +696,12 @@ impl Figure for TipFigure<'_> {
             .margin(MARGIN + 4)
             .x_label_area_size(X_LABEL)
             .y_label_area_size(Y_LABEL)
-            .build_cartesian_2d(0.0..self.stroke_mm.max(1e-3) * 1.05, 0.0..(1.2 * ymax).max(1.0))
+            .build_cartesian_2d(0.0..self.x_max.max(1e-3) * 1.05, 0.0..(1.2 * ymax).max(1.0))
             .map_err(e2s)?;
         chart
             .configure_mesh()
             .light_line_style(RGBColor(238, 238, 238))
-            .x_desc("piston displacement (mm)")
+            .x_desc(self.x_desc.as_str())
             .y_desc("tip height (mm)")
             .label_style((FONT, 14))
             .axis_desc_style((FONT, 16))
@@ -710,10 +716,18 @@ impl Figure for TipFigure<'_> {
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(2)));
             chart.draw_series(pts.iter().map(|p| Circle::new(*p, 4, col.filled()))).map_err(e2s)?;
         }
+        if let Some((x, label)) = &self.x_mark {
+            let grey = RGBColor(120, 120, 120);
+            chart
+                .draw_series(DashedLineSeries::new([(*x, 0.0), (*x, 1.2 * ymax)], 5, 4, grey.stroke_width(1)))
+                .map_err(e2s)?
+                .label(label.clone())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], grey.stroke_width(1)));
+        }
         for (label, v) in &self.paper {
             let col = if label.contains("SPH") { SPH_COLOUR } else { FEM_COLOUR };
             chart
-                .draw_series(std::iter::once(TriangleMarker::new((self.stroke_mm, *v), 7, col)))
+                .draw_series(std::iter::once(TriangleMarker::new((self.x_max, *v), 7, col)))
                 .map_err(e2s)?
                 .label(label.clone())
                 .legend(move |(x, y)| TriangleMarker::new((x + 10, y), 6, col));

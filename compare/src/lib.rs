@@ -3,7 +3,8 @@
 //! Entry points: [`report::write_report`] (compute every metric, write the report folder,
 //! return the [`ComparisonSummary`]), [`gate::gate`] (the CI verdict from a summary),
 //! [`summary::compare_runs`] (metrics without files) and [`vtk::write_vtu`] (one frame for
-//! ParaView). One module per metric: [`tip_height`], [`field`], [`abcd`],
+//! ParaView). One module per metric: [`tip_height`] (on the material's [`surface`]),
+//! [`front_distance`], [`field`], [`abcd`],
 //! [`effective_angle`] (psi_eff, circle fit, corner gap), [`shear_angle`], [`homogeneity`];
 //! the mean force is `ecap_scene::result::mean_force`. The report folder and `summary.json`
 //! are documented in `compare/README.md`.
@@ -14,6 +15,7 @@ pub mod effective_angle;
 pub mod error;
 pub mod field;
 pub mod figures;
+pub mod front_distance;
 pub mod gate;
 pub mod geometry;
 pub mod homogeneity;
@@ -22,6 +24,7 @@ pub mod outline;
 pub mod report;
 pub mod shear_angle;
 pub mod summary;
+pub mod surface;
 pub mod tables;
 pub mod tip_height;
 pub mod vtk;

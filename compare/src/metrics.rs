@@ -7,7 +7,9 @@ use crate::effective_angle::{
 };
 use crate::homogeneity::{Inhomogeneity, inhomogeneity};
 use crate::shear_angle::{ShearAngle, shear_angle};
-use crate::tip_height::{Tip, TipSample, outline_tip_height, tip_height, tip_height_vs_stroke};
+use crate::tip_height::{
+    ProfilePoint, Tip, TipSample, front_profile, outline_tip_height, tip_height_vs_stroke,
+};
 use ecap_scene::case::Band;
 use ecap_scene::{Case, Die, Discretisation, Method, RunResult, Status, Vec2};
 use serde::{Deserialize, Serialize};
@@ -17,8 +19,8 @@ use serde::{Deserialize, Serialize};
 pub struct MetricSettings {
     /// The die.
     pub die: Die,
-    /// Tip tolerance, mm (SPEC §5.1).
-    pub tip_tolerance_mm: f64,
+    /// Depth of the gated tip behind the foremost point, mm (SPEC §5.1).
+    pub tip_depth_mm: f64,
     /// Reference height of the billet's lower face, mm.
     pub lower_face_y: f64,
     /// The ABCD band, if the case defines one.
@@ -37,7 +39,7 @@ impl MetricSettings {
         let abcd = case.file.regions.abcd;
         MetricSettings {
             die: s.die.clone(),
-            tip_tolerance_mm: case.tip_tolerance(),
+            tip_depth_mm: case.tip_depth_mm(),
             lower_face_y: s.billet_origin[1],
             abcd,
             steady: abcd.unwrap_or(Band { from_mm: s.die.width, to_mm: 0.5 * s.billet_length }),
@@ -65,13 +67,13 @@ pub fn contact_tolerance_mm(result: &RunResult) -> f64 {
     }
 }
 
-/// The billet's material surface for the corner metrics: FEM, the boundary nodes; SPH, the
-/// loop of boundary particle centres moved outward by dx/2 (each particle stands for a
-/// dx x dx square, so its centre lies half a spacing inside the surface).
+/// The billet's material surface for the corner metrics from its boundary loop: FEM, the
+/// boundary nodes; SPH, [`crate::surface::particle_surface`] (the loop of boundary particle
+/// centres moved outward by dx/2), the same surface the tip is measured on.
 pub fn material_surface(result: &RunResult, boundary: &[Vec2]) -> Vec<Vec2> {
     match &result.discretisation {
         Discretisation::Particles { spacing_mm, .. } => {
-            crate::geometry::offset_loop(boundary, 0.5 * spacing_mm)
+            crate::surface::particle_surface(boundary, *spacing_mm)
         }
         Discretisation::Mesh { .. } => boundary.to_vec(),
     }
@@ -88,13 +90,19 @@ pub struct MethodMetrics {
     pub final_stroke_mm: Option<f64>,
     /// The leading face in that frame.
     pub leading_face: Vec<Vec2>,
-    /// The deformed outline in that frame.
+    /// The deformed outline in that frame: the reference perimeter's points (SPH: the outer
+    /// particles' centres; FEM: the boundary nodes).
     pub boundary: Vec<Vec2>,
-    /// Tip (SPEC §5.1).
+    /// The material's surface in that frame ([`crate::surface::material_outline`]).
+    pub surface: Vec<Vec2>,
+    /// Tip on the surface at the case's depth (SPEC §5.1).
     pub tip: Option<Tip>,
-    /// The same definition on the whole deformed outline (a cross-check, not SPEC §5.1).
-    pub outline_tip: Option<Tip>,
-    /// Tip height in every frame.
+    /// SPH only: the tip on the colour function's 0.5 level line instead
+    /// ([`crate::surface::colour_surface`], a cross-check of the reconstruction).
+    pub colour_tip: Option<Tip>,
+    /// Front profile: tip height at the depths of [`crate::tip_height::PROFILE_DEPTHS_W`].
+    pub profile: Vec<ProfilePoint>,
+    /// Tip height on the surface in every frame.
     pub tip_vs_stroke: Vec<TipSample>,
     /// ABCD band strain (SPEC §5.3).
     pub abcd: Option<AbcdStrain>,
@@ -125,13 +133,26 @@ pub fn method_metrics(settings: &MetricSettings, result: &RunResult) -> MethodMe
     let surface = material_surface(result, &boundary);
     let corner =
         if surface.len() >= 3 { corner_contact(&surface, die, contact_tolerance_mm(result)) } else { None };
+    let colour_tip = match (&result.discretisation, frame) {
+        (Discretisation::Particles { spacing_mm, .. }, Some(f)) => {
+            let colour = crate::surface::colour_surface(
+                &f.points.position,
+                &f.points.volume,
+                *spacing_mm,
+                crate::surface::COLOUR_H_PER_DX,
+            );
+            outline_tip_height(&colour, die, settings.tip_depth_mm)
+        }
+        _ => None,
+    };
     MethodMetrics {
         method: result.method,
         status: result.status,
         final_stroke_mm: frame.map(|f| f.stroke_mm),
-        tip: tip_height(&leading_face, die, settings.tip_tolerance_mm),
-        outline_tip: outline_tip_height(&boundary, die, settings.tip_tolerance_mm),
-        tip_vs_stroke: tip_height_vs_stroke(result, die, settings.tip_tolerance_mm),
+        tip: outline_tip_height(&surface, die, settings.tip_depth_mm),
+        profile: front_profile(&surface, die),
+        colour_tip,
+        tip_vs_stroke: tip_height_vs_stroke(result, die, settings.tip_depth_mm),
         abcd: frame.zip(settings.abcd).and_then(|(f, b)| abcd_strain(f, b, settings.lower_face_y, die)),
         psi_eff_deg: corner.as_ref().map(|c| effective_outer_angle(c, die).to_degrees()),
         psi_circle_deg: corner.as_ref().and_then(circle_fit_angle).map(f64::to_degrees),
@@ -143,5 +164,6 @@ pub fn method_metrics(settings: &MetricSettings, result: &RunResult) -> MethodMe
             .and_then(|f| inhomogeneity(f, die, settings.lower_face_y, settings.steady, 0.25 * res)),
         leading_face,
         boundary,
+        surface,
     }
 }

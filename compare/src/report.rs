@@ -15,8 +15,14 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 /// Figure files (without extension) of a report.
-pub const FIGURES: &[&str] =
-    &["fig2_strain_fields", "fig2_strain_difference", "fig3_front_end", "fig8_force", "tip_height_vs_stroke"];
+pub const FIGURES: &[&str] = &[
+    "fig2_strain_fields",
+    "fig2_strain_difference",
+    "fig3_front_end",
+    "fig8_force",
+    "tip_height_vs_stroke",
+    "front_profile",
+];
 
 /// Largest number of cells across a map figure (keeps the SVGs small).
 const FIGURE_CELLS_ACROSS: f64 = 260.0;
@@ -35,6 +41,7 @@ pub fn write_report(
     crate::tables::write_metrics(&out_dir.join("metrics.csv"), &cmp.summary)?;
     crate::tables::write_force(&out_dir.join("force_history.csv"), &[sph, fem])?;
     crate::tables::write_leading_faces(&out_dir.join("leading_face.csv"), &[&cmp.sph, &cmp.fem])?;
+    crate::tables::write_surfaces(&out_dir.join("surface.csv"), &[&cmp.sph, &cmp.fem])?;
     crate::tables::write_tip_vs_stroke(&out_dir.join("tip_height_vs_stroke.csv"), &[&cmp.sph, &cmp.fem])?;
     for r in [sph, fem] {
         let path = out_dir.join(format!("{}_final.vtu", r.method.name()));
@@ -96,13 +103,13 @@ fn write_figures(
             Panel {
                 title: format!("SPH, stroke {} (dx {} mm)", stroke(&cmp.sph), resolution_mm(sph)),
                 map: ms.as_ref(),
-                outlines: vec![(&cmp.sph.boundary, RGBColor(60, 60, 60))],
+                outlines: vec![(&cmp.sph.surface, RGBColor(60, 60, 60))],
                 empty_message: empty(sph),
             },
             Panel {
                 title: format!("FEM, stroke {} (element {} mm)", stroke(&cmp.fem), resolution_mm(fem)),
                 map: mf.as_ref(),
-                outlines: vec![(&cmp.fem.boundary, RGBColor(60, 60, 60))],
+                outlines: vec![(&cmp.fem.surface, RGBColor(60, 60, 60))],
                 empty_message: empty(fem),
             },
         ],
@@ -133,7 +140,7 @@ fn write_figures(
         panels: vec![Panel {
             title: format!("PEEQ SPH − FEM inside both billets{l2}"),
             map: diff.as_ref(),
-            outlines: vec![(&cmp.sph.boundary, SPH_COLOUR), (&cmp.fem.boundary, FEM_COLOUR)],
+            outlines: vec![(&cmp.sph.surface, SPH_COLOUR), (&cmp.fem.surface, FEM_COLOUR)],
             empty_message: "no difference: the runs did not end at the same stroke".to_string(),
         }],
         scale: ColourScale {
@@ -153,23 +160,23 @@ fn write_figures(
             FrontEndCurve {
                 name: "SPH",
                 colour: SPH_COLOUR,
-                boundary: &cmp.sph.boundary,
+                boundary: &cmp.sph.surface,
                 face: &cmp.sph.leading_face,
                 tip: cmp.sph.tip.as_ref(),
             },
             FrontEndCurve {
                 name: "FEM",
                 colour: FEM_COLOUR,
-                boundary: &cmp.fem.boundary,
+                boundary: &cmp.fem.surface,
                 face: &cmp.fem.leading_face,
                 tip: cmp.fem.tip.as_ref(),
             },
         ],
         die,
-        tip_tolerance_mm: cmp.settings.tip_tolerance_mm,
+        tip_depth_mm: cmp.settings.tip_depth_mm,
         title: format!(
-            "{name}: front end at the end of the stroke (cf. Fig. 3), tip tolerance {:.3} mm",
-            cmp.settings.tip_tolerance_mm
+            "{name}: front end at the end of the stroke (cf. Fig. 3), tip depth {:.3} mm",
+            cmp.settings.tip_depth_mm
         ),
     };
     render(dir, FIGURES[2], &fig)?;
@@ -217,13 +224,30 @@ fn write_figures(
             v
         })
         .unwrap_or_default();
+    let depth_w = cmp.settings.tip_depth_mm / w;
     let fig = TipFigure {
         curves: vec![("SPH", SPH_COLOUR, pts(&cmp.sph)), ("FEM", FEM_COLOUR, pts(&cmp.fem))],
-        stroke_mm: cmp.settings.stroke_mm,
-        paper,
-        title: format!("{name}: tip height against stroke (frames)"),
+        x_max: cmp.settings.stroke_mm,
+        x_desc: "piston displacement (mm)".into(),
+        x_mark: None,
+        paper: paper.clone(),
+        title: format!("{name}: tip height (depth {depth_w} W) against stroke (frames)"),
     };
-    render(dir, FIGURES[4], &fig)
+    render(dir, FIGURES[4], &fig)?;
+
+    let profile = |m: &MethodMetrics| -> Vec<(f64, f64)> {
+        m.profile.iter().filter_map(|p| p.tip_height_mm.map(|h| (p.depth_w, h))).collect()
+    };
+    let deepest = crate::tip_height::PROFILE_DEPTHS_W.iter().copied().fold(0.0, f64::max);
+    let fig = TipFigure {
+        curves: vec![("SPH", SPH_COLOUR, profile(&cmp.sph)), ("FEM", FEM_COLOUR, profile(&cmp.fem))],
+        x_max: deepest,
+        x_desc: format!("depth d behind the foremost point / W (W = {w} mm)"),
+        x_mark: Some((depth_w, format!("gated depth {depth_w} W"))),
+        paper: paper.into_iter().map(|(l, v)| (format!("{l} (depth not defined)"), v)).collect(),
+        title: format!("{name}: front profile, tip height against depth, end of stroke"),
+    };
+    render(dir, FIGURES[5], &fig)
 }
 
 use plotters::style::RGBColor;
@@ -239,6 +263,47 @@ fn num(v: Option<f64>, digits: usize) -> String {
         }
         _ => "–".to_string(),
     }
+}
+
+/// The front: tip heights, front profile and front-shape distance of both methods.
+fn front_section(md: &mut String, cmp: &Comparison, w: f64) {
+    md.push_str("\n## Front\n\n");
+    let tip = |m: &MethodMetrics| m.tip.as_ref().map(|t| t.height_mm);
+    let _ = writeln!(
+        md,
+        "Tip height at depth {:.3} mm ({} W) on the material's surface: SPH {} mm, FEM {} mm.  ",
+        cmp.settings.tip_depth_mm,
+        cmp.settings.tip_depth_mm / w,
+        num(tip(&cmp.sph), 3),
+        num(tip(&cmp.fem), 3)
+    );
+    let _ = writeln!(
+        md,
+        "Front-shape distance (within {} W of each foremost point): {}.\n",
+        crate::front_distance::FRONT_REGION_W,
+        cmp.front.as_ref().map_or("– (the runs did not end at the same stroke)".to_string(), |d| format!(
+            "mean {:.3} mm = {:.4} W, max {:.3} mm = {:.4} W",
+            d.mean_mm, d.mean_w, d.max_mm, d.max_w
+        ))
+    );
+    md.push_str(
+        "| depth / W | depth (mm) | tip SPH (mm) | tip FEM (mm) | (SPH−FEM)/FEM |\n|---|---|---|---|---|\n",
+    );
+    for (a, b) in cmp.sph.profile.iter().zip(&cmp.fem.profile) {
+        let rd = match (a.tip_height_mm, b.tip_height_mm) {
+            (Some(x), Some(y)) if y > 0.0 => format!("{:+.1} %", 100.0 * (x - y) / y),
+            _ => "–".to_string(),
+        };
+        let _ = writeln!(
+            md,
+            "| {} | {:.3} | {} | {} | {rd} |",
+            a.depth_w,
+            a.depth_mm,
+            num(a.tip_height_mm, 3),
+            num(b.tip_height_mm, 3)
+        );
+    }
+    md.push('\n');
 }
 
 fn markdown(case: &Case, sph: &RunResult, fem: &RunResult, cmp: &Comparison) -> String {
@@ -296,7 +361,10 @@ fn markdown(case: &Case, sph: &RunResult, fem: &RunResult, cmp: &Comparison) -> 
     };
     row("SPH", disc(sph));
     row("FEM", disc(fem));
-    row("tip tolerance", format!("{:.3} mm", cmp.settings.tip_tolerance_mm));
+    row(
+        "tip depth (metrics.tip_depth_w x W)",
+        format!("{} W = {:.3} mm", cmp.settings.tip_depth_mm / s.die.width, cmp.settings.tip_depth_mm),
+    );
     row(
         "ABCD band (above the lower face)",
         f.regions.abcd.map_or("not defined".to_string(), |b| format!("{} – {} mm", b.from_mm, b.to_mm)),
@@ -312,6 +380,11 @@ fn markdown(case: &Case, sph: &RunResult, fem: &RunResult, cmp: &Comparison) -> 
         "gate tolerance on \\|tip_SPH − tip_FEM\\| / tip_FEM",
         format!("{}", f.gate.tip_height_rel_tolerance),
     );
+    row(
+        "gate tolerance on the mean front distance / W",
+        f.gate.front_distance_w.map_or("not gated".to_string(), |t| format!("{t}")),
+    );
+    front_section(&mut md, cmp, s.die.width);
 
     md.push_str("\n## Metrics\n\n");
     md.push_str("| metric | unit | SPH | FEM | (SPH−FEM)/FEM | paper SPH / FEM | analytic | tolerance | pass SPH / FEM |\n");
@@ -327,6 +400,10 @@ fn markdown(case: &Case, sph: &RunResult, fem: &RunResult, cmp: &Comparison) -> 
         });
         let rd = if *name == "field_l2_rel" {
             e.rel_diff.map_or("–".to_string(), |v| format!("{v:.3} (rel. L2)"))
+        } else if *name == "front_distance_mm" {
+            cmp.front.as_ref().map_or("–".to_string(), |d| {
+                format!("mean {:.3} mm ({:.3} W), max {:.3} mm", d.mean_mm, d.mean_w, d.max_mm)
+            })
         } else {
             e.rel_diff.map_or("–".to_string(), |v| format!("{:+.1} %", 100.0 * v))
         };
@@ -416,16 +493,17 @@ fn markdown(case: &Case, sph: &RunResult, fem: &RunResult, cmp: &Comparison) -> 
     let caps = [
         "Equivalent plastic strain of both methods on one colour scale, die drawn (paper Fig. 2).",
         "PEEQ difference SPH − FEM where both billets cover a grid cell.",
-        "Front end with both outlines, leading faces (dots) and tip heights (dimension lines; thin line: tip tolerance).",
+        "Front end with both material surfaces (SPH: the colour function's 0.5 level; FEM: the boundary nodes), leading faces (dots) and tip heights (dimension lines; thin line: the tip depth).",
         "Piston force per unit thickness against piston displacement; dashed: means over the second half (paper Fig. 8).",
-        "Tip height in every saved frame; triangles: the paper's values.",
+        "Tip height (on the material's surface, at the case's depth) in every saved frame; triangles: the paper's values.",
+        "Front profile: tip height against the depth behind the foremost point at the end of the stroke; dashed: the gated depth; triangles: the paper's values (the paper defines no depth).",
     ];
     for (fig, cap) in FIGURES.iter().zip(caps) {
         let _ = writeln!(md, "![{fig}]({fig}.png)\n\n*{cap}*\n");
     }
     md.push_str("## Files\n\n");
     md.push_str("- `summary.json`: every metric (`metrics.<name>`: sph, fem, rel_diff, paper, analytic, tolerance, pass, extras), `runs.sph`/`runs.fem`, `gate`\n");
-    md.push_str("- `metrics.csv`, `force_history.csv`, `leading_face.csv`, `tip_height_vs_stroke.csv`\n");
+    md.push_str("- `metrics.csv`, `force_history.csv`, `leading_face.csv`, `tip_height_vs_stroke.csv`, `surface.csv` (each method's material surface at the end of the stroke)\n");
     md.push_str("- `sph_final.vtu`, `fem_final.vtu`: final states for ParaView (when the run has a frame)\n");
     md.push_str("- every figure also as `<name>.svg` (vector; written by each run, not committed with the example reports)\n");
     md

@@ -6,6 +6,7 @@
 //! `runs.fem` ([`ecap_scene::RunSummary`]) and `gate`.
 
 use crate::field::{FieldDifference, FieldSampler, field_difference};
+use crate::front_distance::{FRONT_REGION_W, FrontDistance, front_distance};
 use crate::metrics::{MethodMetrics, MetricSettings, method_metrics, resolution_mm};
 use ecap_scene::iwahashi1996;
 use ecap_scene::{Case, RunResult, RunSummary, Status};
@@ -15,7 +16,16 @@ use std::collections::BTreeMap;
 
 /// The metric names of `summary.json`, with unit and one-line meaning, in report order.
 pub const METRICS: &[(&str, &str, &str)] = &[
-    ("tip_height_mm", "mm", "tip height of the leading face at the end of the stroke (SPEC §5.1)"),
+    (
+        "tip_height_mm",
+        "mm",
+        "cross-channel extent of the material's outline within tip_depth of its foremost point, end of stroke (SPEC §5.1)",
+    ),
+    (
+        "front_distance_mm",
+        "mm",
+        "symmetric mean distance between the SPH and FEM outlines within 2 W of each one's foremost point (§5.1)",
+    ),
     (
         "field_l2_rel",
         "-",
@@ -81,6 +91,9 @@ pub struct Runs {
 pub struct GateRecord {
     /// The case's tolerance on |tip_SPH - tip_FEM| / tip_FEM.
     pub tolerance: f64,
+    /// The case's tolerance on the mean front-shape distance over W (null: not gated).
+    #[serde(default)]
+    pub front_distance_w: Option<f64>,
     /// Whether the gate passes at it.
     pub pass: bool,
     /// The one-line verdict.
@@ -98,8 +111,8 @@ pub struct ComparisonSummary {
     pub origin: String,
     /// The case's stroke, mm (stroke measured from the resting start, SPEC §1).
     pub stroke_mm: f64,
-    /// Tip tolerance used, mm.
-    pub tip_tolerance_mm: f64,
+    /// Depth of the gated tip behind the foremost point, mm (`tip_depth_w` x W).
+    pub tip_depth_mm: f64,
     /// Every metric, keyed by name.
     pub metrics: BTreeMap<String, MetricEntry>,
     /// Both runs.
@@ -118,6 +131,8 @@ pub struct Comparison {
     pub fem: MethodMetrics,
     /// The PEEQ field difference of the final frames (when both exist at one stroke).
     pub field: Option<FieldDifference>,
+    /// The front-shape distance of the final surfaces (when both exist at one stroke).
+    pub front: Option<FrontDistance>,
     /// The summary.
     pub summary: ComparisonSummary,
 }
@@ -151,6 +166,12 @@ pub fn compare_runs(case: &Case, sph: &RunResult, fem: &RunResult) -> Comparison
         let fb = fem.final_frame().and_then(|f| FieldSampler::eps_p(fem, f));
         let spacing = 0.5 * resolution_mm(sph).min(resolution_mm(fem));
         fa.zip(fb).and_then(|(a, b)| field_difference(&a, &b, spacing, FIELD_MAX_CELLS))
+    } else {
+        None
+    };
+    let w = case.scene.die.width;
+    let front = if comparable {
+        front_distance(&ms.surface, &mf.surface, &case.scene.die, FRONT_REGION_W * w)
     } else {
         None
     };
@@ -188,11 +209,29 @@ pub fn compare_runs(case: &Case, sph: &RunResult, fem: &RunResult) -> Comparison
         rel(tip(&ms), tip(&mf), comparable),
         None,
         vec![
-            ("tip_tolerance_mm", json!(settings.tip_tolerance_mm)),
+            ("tip_depth_w", json!(settings.tip_depth_mm / w)),
+            ("tip_depth_mm", json!(settings.tip_depth_mm)),
             ("foremost_sph_mm", json!(ms.tip.as_ref().map(|t| t.foremost_mm))),
             ("foremost_fem_mm", json!(mf.tip.as_ref().map(|t| t.foremost_mm))),
-            ("outline_tip_sph_mm", json!(ms.outline_tip.as_ref().map(|t| t.height_mm))),
-            ("outline_tip_fem_mm", json!(mf.outline_tip.as_ref().map(|t| t.height_mm))),
+            ("colour_surface_tip_sph_mm", json!(ms.colour_tip.as_ref().map(|t| t.height_mm))),
+            ("profile_depth_w", json!(crate::tip_height::PROFILE_DEPTHS_W)),
+            ("profile_sph_mm", json!(ms.profile.iter().map(|p| p.tip_height_mm).collect::<Vec<_>>())),
+            ("profile_fem_mm", json!(mf.profile.iter().map(|p| p.tip_height_mm).collect::<Vec<_>>())),
+        ],
+    );
+
+    put(
+        "front_distance_mm",
+        None,
+        None,
+        None,
+        None,
+        vec![
+            ("mean_mm", json!(front.as_ref().map(|d| d.mean_mm))),
+            ("mean_w", json!(front.as_ref().map(|d| d.mean_w))),
+            ("max_mm", json!(front.as_ref().map(|d| d.max_mm))),
+            ("max_w", json!(front.as_ref().map(|d| d.max_w))),
+            ("region_w", json!(FRONT_REGION_W)),
         ],
     );
 
@@ -308,23 +347,24 @@ pub fn compare_runs(case: &Case, sph: &RunResult, fem: &RunResult) -> Comparison
     );
 
     let mut summary = ComparisonSummary {
-        schema: 1,
+        schema: 2,
         case: case.file.name.clone(),
         origin: case.origin.clone(),
         stroke_mm: settings.stroke_mm,
-        tip_tolerance_mm: settings.tip_tolerance_mm,
+        tip_depth_mm: settings.tip_depth_mm,
         metrics,
         runs: Runs { sph: sph.summary(), fem: fem.summary() },
         gate: GateRecord {
             tolerance: case.file.gate.tip_height_rel_tolerance,
+            front_distance_w: case.file.gate.front_distance_w,
             pass: false,
             message: String::new(),
         },
     };
-    let verdict = crate::gate::gate(&summary, summary.gate.tolerance);
+    let verdict = crate::gate::gate(&summary, summary.gate.tolerance, summary.gate.front_distance_w);
     summary.gate.pass = verdict.is_ok();
     summary.gate.message = verdict.unwrap_or_else(|e| e);
-    Comparison { settings, sph: ms, fem: mf, field, summary }
+    Comparison { settings, sph: ms, fem: mf, field, front, summary }
 }
 
 /// Fills `paper`, `tolerance` and `pass` of `entry` from the case's references to `name`

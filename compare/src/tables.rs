@@ -109,6 +109,24 @@ pub fn write_leading_faces(path: &Path, ms: &[&MethodMetrics]) -> Result<(), Com
     })
 }
 
+/// `surface.csv`: method, point order along the material's surface (a closed
+/// counter-clockwise loop), x, y in the final frame.
+pub fn write_surfaces(path: &Path, ms: &[&MethodMetrics]) -> Result<(), CompareError> {
+    csv_bytes(path, &["method", "index", "x_mm", "y_mm"], |w| {
+        for m in ms {
+            for (i, p) in m.surface.iter().enumerate() {
+                w.write_record([
+                    m.method.name().to_string(),
+                    i.to_string(),
+                    p[0].to_string(),
+                    p[1].to_string(),
+                ])?;
+            }
+        }
+        Ok(())
+    })
+}
+
 /// `tip_height_vs_stroke.csv`: method, stroke, tip height, foremost point (empty before
 /// the face reaches the exit channel).
 pub fn write_tip_vs_stroke(path: &Path, ms: &[&MethodMetrics]) -> Result<(), CompareError> {

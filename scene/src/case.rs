@@ -294,9 +294,18 @@ pub struct Band {
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq, Default)]
 #[serde(deny_unknown_fields, default)]
 pub struct MetricSpec {
-    /// Tip tolerance in mm (SPEC §5.1; default 0.05 W).
+    /// Depth of the tip behind the front's foremost point, in channel widths (SPEC §5.1;
+    /// default 0.1: the wedge front's width a tenth of a width back, several particle rows
+    /// and elements at every resolution, so it moves continuously with the solution).
+    pub tip_depth_w: Option<f64>,
+    /// Retired (the first tip definition); a case that sets it is rejected with a pointer
+    /// to `tip_depth_w`.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub tip_tolerance_mm: Option<f64>,
 }
+
+/// Default tip depth in channel widths (SPEC §5.1).
+pub const DEFAULT_TIP_DEPTH_W: f64 = 0.1;
 
 /// The CI gate.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
@@ -304,11 +313,15 @@ pub struct MetricSpec {
 pub struct GateSpec {
     /// Largest allowed |tip_SPH - tip_FEM| / tip_FEM.
     pub tip_height_rel_tolerance: f64,
+    /// Optional: largest allowed mean front-shape distance between the SPH and FEM outlines,
+    /// in channel widths (SPEC §5.1); unset, the distance is reported but not gated on.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub front_distance_w: Option<f64>,
 }
 
 impl Default for GateSpec {
     fn default() -> Self {
-        GateSpec { tip_height_rel_tolerance: 0.25 }
+        GateSpec { tip_height_rel_tolerance: 0.25, front_distance_w: None }
     }
 }
 
@@ -414,9 +427,14 @@ impl Case {
         }
     }
 
-    /// Tip tolerance in mm (default 0.05 W).
-    pub fn tip_tolerance(&self) -> f64 {
-        self.file.metrics.tip_tolerance_mm.unwrap_or(0.05 * self.scene.die.width)
+    /// Tip depth in channel widths (`metrics.tip_depth_w`, default 0.1).
+    pub fn tip_depth_w(&self) -> f64 {
+        self.file.metrics.tip_depth_w.unwrap_or(DEFAULT_TIP_DEPTH_W)
+    }
+
+    /// Tip depth in mm: `tip_depth_w` x W (SPEC §5.1).
+    pub fn tip_depth_mm(&self) -> f64 {
+        self.tip_depth_w() * self.scene.die.width
     }
 
     /// Reads and validates a case file.

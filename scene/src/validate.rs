@@ -264,13 +264,26 @@ pub fn validate(f: &CaseFile, origin: &str) -> Result<Scene, CaseError> {
             ));
         }
     }
-    if let Some(t) = f.metrics.tip_tolerance_mm {
-        c.positive("metrics.tip_tolerance_mm", t)?;
-        if t > bw {
-            return Err(c.fail("metrics.tip_tolerance_mm", "larger than the billet width"));
+    if f.metrics.tip_tolerance_mm.is_some() {
+        return Err(c.fail(
+            "metrics.tip_tolerance_mm",
+            "retired: the tip is now measured on the whole outline at a depth behind its foremost \
+             point given in channel widths; use metrics.tip_depth_w (default 0.1) instead",
+        ));
+    }
+    if let Some(d) = f.metrics.tip_depth_w {
+        c.positive("metrics.tip_depth_w", d)?;
+        if d > 2.0 {
+            return Err(c.fail(
+                "metrics.tip_depth_w",
+                format!("{d} W reaches beyond the 2 W front region; must be at most 2"),
+            ));
         }
     }
     c.positive("gate.tip_height_rel_tolerance", f.gate.tip_height_rel_tolerance)?;
+    if let Some(t) = f.gate.front_distance_w {
+        c.positive("gate.front_distance_w", t)?;
+    }
     for (i, r) in f.references.iter().enumerate() {
         c.finite(&format!("reference[{i}].value"), r.value)?;
         c.non_negative(&format!("reference[{i}].tolerance"), r.tolerance)?;

@@ -156,10 +156,10 @@ fn tip_height_of_a_rectangle_with_a_protrusion_is_exact() {
     let c = case("fagan2012-psi45");
     // Face at x = 30 over the lower 9.5 mm, a 1 mm protrusion over the 3 mm next to the inner wall.
     let face = [[30.0, -W], [30.0, -6.0], [30.0, -3.0], [31.0, -3.0], [31.0, -1.0], [31.0, 0.0]];
-    let tip = tip_height(&face, &c.scene.die, c.tip_tolerance()).expect("tip");
+    let tip = tip_height(&face, &c.scene.die, 0.05 * W).expect("tip");
     assert!((tip.height_mm - 3.0).abs() < 1e-12, "{tip:?}");
     assert!((tip.foremost_mm - 31.0).abs() < 1e-12);
-    // A tolerance reaching past the step takes the whole face.
+    // A depth reaching past the step takes the whole face.
     let all = tip_height(&face, &c.scene.die, 1.5).expect("tip");
     assert!((all.height_mm - W).abs() < 1e-12);
     // Not yet in the exit channel: no tip.
@@ -168,9 +168,10 @@ fn tip_height_of_a_rectangle_with_a_protrusion_is_exact() {
 }
 
 #[test]
-fn tip_height_of_discrete_faces_interpolates_at_the_tolerance_level() {
+fn tip_height_of_discrete_faces_interpolates_at_the_depth_level() {
     let c = case("fagan2012-psi45");
-    let settings = MetricSettings::from_case(&c);
+    let mut settings = MetricSettings::from_case(&c);
+    settings.tip_depth_mm = 0.05 * W;
     let dx = 0.5;
     // Rigid billet turned into the exit channel, face at x = 30; the points within 3 mm of
     // the inner wall (cross coordinate c = -y, from the reference x) protrude by 1 mm.
@@ -180,26 +181,29 @@ fn tip_height_of_discrete_faces_interpolates_at_the_tolerance_level() {
         ([x, -c], 0.0)
     };
     let y0 = c.scene.billet_origin[1];
-    for (method, expected) in [
-        // FEM: nodes c = 0..2.5 protrude; the face crosses the level x = 30.375 between
-        // c = 2.5 (x 31) and 3.0 (x 30) at t = 0.625: c = 2.8125; height 2.8125 - 0.
-        (Method::Fem, 2.8125),
-        // SPH: centres c = 0.25..2.75 protrude; crossing between 2.75 and 3.25 at 3.0625;
-        // height 3.0625 - 0.25.
-        (Method::Sph, 2.8125),
+    for (method, expected, tol) in [
+        // FEM, the boundary nodes' loop: nodes c = 0..2.5 protrude; the front crosses the
+        // level x = 30.375 between c = 2.5 (x 31) and 3.0 (x 30) at t = 0.625: c = 2.8125,
+        // and on the other side of the foremost point the inner side c = 0: height 2.8125.
+        (Method::Fem, 2.8125, 1e-9),
+        // SPH, the particles' surface: the protruding cells span c = 0..3 exactly; the
+        // offset centres' loop turns the two-row step between neighbouring columns into a
+        // slanted edge, so 3 mm within dx/2.
+        (Method::Sph, 3.0, 0.5 * dx),
     ] {
         let lat = lattice(method, y0, 20.0, dx);
         let r = result(method, &lat, &[40.0], 40.0, &rigid, &const_force);
         let m = method_metrics(&settings, &r);
         let tip = m.tip.expect("tip");
-        assert!((tip.height_mm - expected).abs() < 1e-9, "{method}: {tip:?}");
+        assert!((tip.height_mm - expected).abs() < tol, "{method}: {tip:?}");
     }
 }
 
 #[test]
 fn tip_height_of_a_sheared_face_against_stroke() {
-    // Segal's simple shear gamma = 2 tilts the face to slope 1/2: the tip within
-    // tolerance t of the foremost point spans t/2 across, once the face is in the exit channel.
+    // Segal's simple shear gamma = 2 tilts the face to slope 1/2: the tip within depth d
+    // of the foremost point (the face's inner end, on the straight inner side c = 0) spans
+    // d/2 across, once the face is in the exit channel.
     let c = case("fagan2012-psi0");
     let settings = MetricSettings::from_case(&c);
     let lat = lattice(Method::Fem, c.scene.billet_origin[1], 40.0, 0.5);
@@ -208,7 +212,7 @@ fn tip_height_of_a_sheared_face_against_stroke() {
     assert_eq!(m.tip_vs_stroke.len(), 3);
     for t in &m.tip_vs_stroke {
         let h = t.tip_height_mm.expect("face in the exit channel");
-        assert!((h - 0.5 * c.tip_tolerance()).abs() < 1e-9, "{t:?}");
+        assert!((h - 0.5 * c.tip_depth_mm()).abs() < 1e-9, "{t:?}");
     }
 }
 
@@ -441,28 +445,30 @@ fn pair(sph_tip_scale: f64, sph_stroke: f64) -> (Case, RunResult, RunResult) {
 
 #[test]
 fn gate_passes_fails_and_fails_on_a_failed_method() {
-    // SPH shears less (gamma / 0.92): its inclined face gives a tip 1/0.92 times the FEM's.
+    // SPH shears less (gamma x 0.92): its inclined face gives the FEM's tip d / gamma over
+    // 0.92 plus what the offset's capped mitre adds at the acute (34°) apex.
     let (c, sph, fem) = pair(0.92, 40.0);
     let s = compare_runs(&c, &sph, &fem).summary;
     let tip = &s.metrics["tip_height_mm"];
     let (ts, tf) = (tip.sph.unwrap(), tip.fem.unwrap());
+    assert!((tf - c.tip_depth_mm() / 1.6).abs() < 1e-9, "FEM tip {tf}");
+    assert!(ts > tf / 0.92, "synthetic tips {ts} {tf}");
     let rel = (ts - tf).abs() / tf;
-    assert!((rel - (1.0 / 0.92 - 1.0)).abs() < 1e-9, "synthetic tips {ts} {tf}");
-    let ok = gate(&s, 0.25).expect("within 25 %");
+    let ok = gate(&s, 1.01 * rel, None).expect("within the difference");
     assert!(ok.starts_with("gate passes"), "{ok}");
-    let err = gate(&s, rel * 0.5).expect_err("tighter than the difference");
+    let err = gate(&s, rel * 0.5, None).expect_err("tighter than the difference");
     assert!(err.starts_with("gate fails") && !err.contains('\n'), "{err}");
-    assert!(gate(&s, 0.0001).is_err());
+    assert!(gate(&s, 0.0001, None).is_err());
     // A failed SPH run fails the gate whatever the tips.
     let (c, sph, fem) = pair(1.0, 20.0);
     let s = compare_runs(&c, &sph, &fem).summary;
-    let err = gate(&s, 10.0).expect_err("failed method");
+    let err = gate(&s, 10.0, None).expect_err("failed method");
     assert!(err.contains("SPH failed") && err.contains("stroke 20.00 of 40.00"), "{err}");
     // A solver that does not exist fails it too.
     let none = RunResult::not_implemented(Method::Fem, "x", 0.625, 40.0);
     let s = compare_runs(&c, &sph, &none).summary;
-    assert!(gate(&s, 10.0).is_err());
-    assert!(gate(&s, f64::NAN).unwrap_err().contains("invalid tolerance"));
+    assert!(gate(&s, 10.0, None).is_err());
+    assert!(gate(&s, f64::NAN, None).unwrap_err().contains("invalid tolerance"));
 }
 
 #[test]
@@ -499,6 +505,7 @@ fn report_writes_every_file_with_real_content() {
         "metrics.csv",
         "force_history.csv",
         "leading_face.csv",
+        "surface.csv",
         "tip_height_vs_stroke.csv",
         "sph_final.vtu",
         "fem_final.vtu",
@@ -620,4 +627,295 @@ fn outline_tip_spans_the_loop_start() {
     let rect = [[35.0, -6.0], [35.0, 0.0], [25.0, 0.0], [25.0, -W], [35.0, -W]];
     let tip = ecap_compare::tip_height::outline_tip_height(&rect, &c.scene.die, 0.625).expect("tip");
     assert!((tip.height_mm - W).abs() < 1e-12, "{tip:?}");
+}
+
+// ---- issue 12: the material's surface, the tip on it, the front profile and distance ----
+
+use ecap_compare::front_distance::{distance_to_loop, front_distance, front_samples};
+use ecap_compare::geometry::signed_area;
+use ecap_compare::surface::{colour_surface, particle_surface, perimeter};
+use ecap_compare::tip_height::{PROFILE_DEPTHS_W, front_profile, outline_tip_height};
+
+/// A particle set built row by row on a square lattice of spacing `dx` shifted by `shift`:
+/// row `j` (centre height `(j + 1/2) dx`) holds the centres `(i + 1/2) dx` for `i` in
+/// `cols(j)`. Returns the centres and the closed loop of its boundary particles (bottom row
+/// left to right, right ends upwards, top row right to left, left ends downwards), which
+/// is the perimeter order for any set that is convex along rows.
+fn rows(
+    dx: f64,
+    shift: Vec2,
+    nrows: usize,
+    cols: &dyn Fn(usize) -> std::ops::Range<i64>,
+) -> (Vec<Vec2>, Vec<Vec2>) {
+    let at = |i: i64, j: usize| [(i as f64 + 0.5) * dx + shift[0], (j as f64 + 0.5) * dx + shift[1]];
+    let all: Vec<Vec2> = (0..nrows).flat_map(|j| cols(j).map(move |i| at(i, j))).collect();
+    let mut b: Vec<Vec2> = cols(0).map(|i| at(i, 0)).collect();
+    b.extend((1..nrows - 1).map(|j| at(cols(j).end - 1, j)));
+    b.extend(cols(nrows - 1).rev().map(|i| at(i, nrows - 1)));
+    b.extend((1..nrows - 1).rev().map(|j| at(cols(j).start, j)));
+    (all, b)
+}
+
+/// A disc of `rings` concentric rings of particles of spacing `dx` (ring k at radius
+/// (k + 1/2) dx, round(2π (k + 1/2)) particles, so each stands for about dx²): its boundary
+/// is the circle of radius `rings dx`. Returns the centres and the outer ring in order.
+fn disc(dx: f64, rings: usize) -> (Vec<Vec2>, Vec<Vec2>) {
+    let mut all = Vec::new();
+    let mut outer = Vec::new();
+    for k in 0..rings {
+        let r = (k as f64 + 0.5) * dx;
+        let n = (2.0 * std::f64::consts::PI * (k as f64 + 0.5)).round().max(1.0) as usize;
+        let ring: Vec<Vec2> = (0..n)
+            .map(|m| {
+                let t = 2.0 * std::f64::consts::PI * (m as f64 + 0.5 * (k % 2) as f64) / n as f64;
+                [r * t.cos(), r * t.sin()]
+            })
+            .collect();
+        all.extend(&ring);
+        outer = ring;
+    }
+    (all, outer)
+}
+
+/// 21 columns: rectangle of `body` rows, then a 90° point (each row one column shorter on
+/// both sides) ending in a single apex particle.
+fn wedge_cols(body: usize) -> impl Fn(usize) -> std::ops::Range<i64> {
+    move |j: usize| {
+        let k = j.saturating_sub(body) as i64;
+        k..21 - k
+    }
+}
+
+#[test]
+fn issue12_particle_surface_of_a_rectangle_wedge_and_circle_has_their_area_and_perimeter() {
+    // 20 particles across each shape (21 for the pointed wedge), dx = 0.5 mm.
+    let dx = 0.5;
+    let w = 20.0 * dx;
+    // Rectangle 20 x 40 cells: its boundary is the cells' union, area 200, perimeter 60.
+    let (_, rect) = rows(dx, [0.0, 0.0], 40, &|_| 0..20);
+    // Billet with a 90° point: 31 full rows of 21 cells, then 10 rows narrowing by a cell on
+    // each side to one apex cell. Its known boundary: the rectangle 21 dx x 30.5 dx and the
+    // two 45° faces on the cells' staircases' mean lines (x + y = 51.5 dx and its mirror),
+    // meeting at (10.5 dx, 41 dx); that polygon's area is the cells' 751 dx² but for the
+    // two half-cell triangles at the shoulders (0.25 dx²).
+    let (_, wedge) = rows(dx, [0.0, 0.0], 41, &wedge_cols(30));
+    let wedge_poly: Vec<Vec2> = [[0.0, 0.0], [21.0, 0.0], [21.0, 30.5], [10.5, 41.0], [0.0, 30.5]]
+        .iter()
+        .map(|p| [p[0] * dx, p[1] * dx])
+        .collect();
+    let (wedge_area, wedge_per) = (signed_area(&wedge_poly), perimeter(&wedge_poly));
+    assert!((wedge_area - 750.75 * dx * dx).abs() < 1e-9);
+    // Disc of 10 rings: circle of radius 5 mm.
+    let (_, circle) = disc(dx, 10);
+    let pi = std::f64::consts::PI;
+    let r = 10.0 * dx;
+    for (name, b, area, per) in [
+        ("rectangle", &rect, 2.0 * w * w, 6.0 * w),
+        ("wedge", &wedge, wedge_area, wedge_per),
+        ("circle", &circle, pi * r * r, 2.0 * pi * r),
+    ] {
+        let s = particle_surface(b, dx);
+        let (a, p) = (signed_area(&s), perimeter(&s));
+        assert!(a > 0.0, "{name}: counter-clockwise");
+        assert!((a - area).abs() < 0.01 * area, "{name}: area {a} vs {area}");
+        assert!((p - per).abs() < 0.01 * per, "{name}: perimeter {p} vs {per}");
+    }
+    // The rectangle is exact: its cells' union.
+    let s = particle_surface(&rect, dx);
+    assert!((signed_area(&s) - 200.0).abs() < 1e-9 && (perimeter(&s) - 60.0).abs() < 1e-9);
+}
+
+#[test]
+fn issue12_shifting_the_lattice_by_a_fraction_of_dx_moves_the_surface_by_that_fraction() {
+    // Both reconstructions, on a billet with a 90° point: the surface's extreme points and
+    // its area follow a shift of the lattice by any fraction of dx, by that fraction. The
+    // colour function's grid is fixed to the plane, so this also checks that its level
+    // line is interpolated, not snapped to grid cells.
+    let dx = 0.5;
+    let extent = |s: &[Vec2]| {
+        let xmax = s.iter().map(|p| p[0]).fold(f64::NEG_INFINITY, f64::max);
+        let ymax = s.iter().map(|p| p[1]).fold(f64::NEG_INFINITY, f64::max);
+        (xmax, ymax, signed_area(s))
+    };
+    let surf = |shift: Vec2, colour: bool| {
+        let (all, b) = rows(dx, shift, 41, &wedge_cols(30));
+        if colour {
+            colour_surface(&all, &vec![dx * dx; all.len()], dx, ecap_compare::surface::COLOUR_H_PER_DX)
+        } else {
+            particle_surface(&b, dx)
+        }
+    };
+    for colour in [false, true] {
+        let s0 = extent(&surf([0.0, 0.0], colour));
+        for f in [0.1, 0.25, 0.37, 0.5, 0.73] {
+            let s = extent(&surf([f * dx, -0.6 * f * dx], colour));
+            let tag = if colour { "colour" } else { "offset" };
+            assert!((s.0 - s0.0 - f * dx).abs() < 0.01 * dx, "{tag} f {f}: side moved {}", (s.0 - s0.0) / dx);
+            assert!(
+                (s.1 - s0.1 + 0.6 * f * dx).abs() < 0.01 * dx,
+                "{tag} f {f}: apex moved {}",
+                (s.1 - s0.1) / dx
+            );
+            assert!((s.2 - s0.2).abs() < 1e-3 * s0.2, "{tag} f {f}: area {} vs {}", s.2, s0.2);
+        }
+    }
+}
+
+#[test]
+fn issue12_colour_surface_lies_half_a_spacing_out_and_rounds_corners() {
+    // The cross-check reconstruction: flat faces exactly on the cells' surface, area within
+    // 0.2 %, and the corner rounding that made it the second choice (each 90° corner loses
+    // (2 - π/2) r of perimeter with r about 1.2-1.4 dx).
+    let dx = 0.5;
+    let (all, _) = rows(dx, [0.0, 0.0], 40, &|_| 0..20);
+    let s = colour_surface(&all, &vec![dx * dx; all.len()], dx, ecap_compare::surface::COLOUR_H_PER_DX);
+    let xmax = s.iter().map(|p| p[0]).fold(f64::NEG_INFINITY, f64::max);
+    let ymin = s.iter().map(|p| p[1]).fold(f64::INFINITY, f64::min);
+    assert!((xmax - 10.0).abs() < 0.01 * dx && ymin.abs() < 0.01 * dx, "{xmax} {ymin}");
+    assert!((signed_area(&s) - 200.0).abs() < 0.002 * 200.0, "{}", signed_area(&s));
+    let r = (60.0 - perimeter(&s)) / (4.0 * (2.0 - 0.5 * std::f64::consts::PI));
+    assert!(r > 1.0 * dx && r < 1.6 * dx, "corner radius {} dx", r / dx);
+}
+
+/// A closed counter-clockwise outline in the exit channel of `die`, given by its corners in
+/// (s, c): s along the exit axis, c across it from the inner wall.
+fn in_exit(die: &ecap_scene::Die, sc: &[(f64, f64)]) -> Vec<Vec2> {
+    let (e, n) = (die.exit_axis(), die.exit_cross());
+    let pts: Vec<Vec2> = sc.iter().map(|&(s, c)| [s * e[0] + c * n[0], s * e[1] + c * n[1]]).collect();
+    if signed_area(&pts) < 0.0 { pts.into_iter().rev().collect() } else { pts }
+}
+
+#[test]
+fn issue12_wedge_tip_height_is_depth_times_tan_a_plus_tan_b() {
+    // A billet in the exit channel ending in a wedge whose faces make angles a (towards the
+    // outer wall) and b (towards the inner wall) with the exit axis, apex at c0:
+    // at depth d behind the apex the tip spans d tan a + d tan b exactly.
+    let c = case("fagan2012-psi45");
+    let die = &c.scene.die;
+    for (a_deg, b_deg, c0) in [(40.0f64, 25.0f64, 6.0), (60.0, 10.0, 4.0), (30.0, 30.0, 6.25)] {
+        let (ta, tb) = (a_deg.to_radians().tan(), b_deg.to_radians().tan());
+        let apex = 40.0;
+        // Faces reach the walls (c = W and c = 0) at these depths; then straight sides.
+        let (da, db) = ((W - c0) / ta, c0 / tb);
+        let outline = in_exit(
+            die,
+            &[(apex, c0), (apex - da, W), (apex - 30.0, W), (apex - 30.0, 0.0), (apex - db, 0.0)],
+        );
+        for d in [0.1, 0.5, 1.25, 2.0] {
+            assert!(d < da.min(db));
+            let tip = outline_tip_height(&outline, die, d).expect("tip");
+            let exact = d * (ta + tb);
+            assert!((tip.height_mm - exact).abs() < 1e-9, "a {a_deg} b {b_deg} d {d}: {tip:?} vs {exact}");
+            assert!((tip.foremost_mm - apex).abs() < 1e-9);
+        }
+        // The front profile is the same at the SPEC's depths (in widths).
+        for p in front_profile(&outline, die) {
+            let exact = (p.depth_mm * (ta + tb)).min(W);
+            if p.depth_mm < da.min(db) {
+                assert!((p.tip_height_mm.unwrap() - exact).abs() < 1e-9, "{p:?}");
+            }
+        }
+    }
+    assert_eq!(PROFILE_DEPTHS_W, [0.025, 0.05, 0.1, 0.2, 0.4]);
+    // The default depth is 0.1 W.
+    assert!((c.tip_depth_mm() - 0.1 * W).abs() < 1e-12);
+}
+
+#[test]
+fn issue12_particle_wedge_tip_is_the_wedge_s_at_every_lattice_phase() {
+    // A billet with a 90° point (a = b = 45°) of particles, in the exit channel: the
+    // offset surface is the centres' wedge translated, so its tip height at depth d is
+    // exactly 2 d (d below the point's length), wherever the lattice sits; the colour
+    // function's level line rounds the apex and reads it higher (the reason it is not used).
+    let c = case("fagan2012-psi45");
+    let die = &c.scene.die;
+    let (e, n) = (die.exit_axis(), die.exit_cross());
+    let dx = 0.625;
+    let to_exit = |p: &Vec2| {
+        // Row direction (y) along the exit axis, columns across it.
+        let (s, cc) = (30.0 + p[1], p[0]);
+        [s * e[0] + cc * n[0], s * e[1] + cc * n[1]]
+    };
+    for f in [0.0, 0.2, 0.45, 0.7] {
+        let (all, b) = rows(dx, [0.1 * f * dx, f * dx], 41, &wedge_cols(30));
+        let b: Vec<Vec2> = b.iter().map(to_exit).collect();
+        let surf = particle_surface(&b, dx);
+        for dw in [0.05, 0.1, 0.2, 0.4] {
+            let d = dw * W;
+            let h = outline_tip_height(&surf, die, d).expect("tip").height_mm;
+            assert!((h - 2.0 * d).abs() < 1e-9, "phase {f} depth {dw} W: {h} vs {}", 2.0 * d);
+        }
+        let all: Vec<Vec2> = all.iter().map(to_exit).collect();
+        let colour =
+            colour_surface(&all, &vec![dx * dx; all.len()], dx, ecap_compare::surface::COLOUR_H_PER_DX);
+        let h = outline_tip_height(&colour, die, 0.2 * W).expect("tip").height_mm;
+        assert!(h > 0.4 * W + 0.5 * dx, "colour level line at phase {f}: {h}");
+    }
+}
+
+#[test]
+fn issue12_front_distance_is_zero_for_identical_and_exact_for_a_shifted_outline() {
+    let c = case("fagan2012-psi45");
+    let die = &c.scene.die;
+    // A billet 3 W long whose front face is square to the exit axis.
+    let rect =
+        |dc: f64| in_exit(die, &[(40.0, dc), (40.0, W + dc), (40.0 - 3.0 * W, W + dc), (40.0 - 3.0 * W, dc)]);
+    let a = rect(0.0);
+    let d = front_distance(&a, &a, die, 2.0 * W).expect("distance");
+    assert!(d.mean_mm < 1e-12 && d.max_mm < 1e-12, "{d:?}");
+    // Shifted by delta = 0.3 mm across the channel. Exact by construction: on the straight
+    // sides each point's nearest point of the other outline is its shifted twin (0.3 mm),
+    // except within delta of the front on the side the shift moves away from (distance u,
+    // the depth behind the front); on the front face, points within delta of that side are
+    // delta - c away, the rest lie on the other's face (0). Each front (sides 2 W + 2 W,
+    // face W) integrates to 2W δ + (2W δ - δ²/2) + δ²/2 = 4 W δ over 5 W: mean 0.8 δ; max δ.
+    let delta = 0.3;
+    let b = rect(delta);
+    let d = front_distance(&a, &b, die, 2.0 * W).expect("distance");
+    assert!((d.mean_mm - 0.8 * delta).abs() < 1e-6, "{d:?}");
+    assert!((d.max_mm - delta).abs() < 1e-9, "{d:?}");
+    assert!((d.mean_w - 0.8 * delta / W).abs() < 1e-9 && (d.max_w - delta / W).abs() < 1e-9);
+    // Over the straight part alone (the sides more than delta behind the front) every
+    // point is exactly 0.3 mm from the other outline.
+    let (e, n) = (die.exit_axis(), die.exit_cross());
+    let straight: Vec<_> = front_samples(&a, e, 2.0 * W, 0.01)
+        .into_iter()
+        .filter(|(p, _)| {
+            dot(*p, e) < 40.0 - delta - 1e-9 && (dot(*p, n).abs() < 1e-9 || (dot(*p, n) - W).abs() < 1e-9)
+        })
+        .collect();
+    let len: f64 = straight.iter().map(|s| s.1).sum();
+    assert!((len - 4.0 * (W - 0.5 * delta)).abs() < 1e-9, "straight length {len}");
+    for (p, _) in &straight {
+        assert!((distance_to_loop(*p, &b) - delta).abs() < 1e-12);
+    }
+    // The region is each outline's own: a front 1 W further ahead is still compared over 2 W.
+    let ahead = in_exit(die, &[(52.5, 0.0), (52.5, W), (52.5 - 3.0 * W, W), (52.5 - 3.0 * W, 0.0)]);
+    let d = front_distance(&a, &ahead, die, 2.0 * W).expect("distance");
+    assert!(d.max_mm > W - 1e-9 && d.mean_mm > 0.0, "{d:?}");
+}
+
+fn dot(a: Vec2, b: Vec2) -> f64 {
+    a[0] * b[0] + a[1] * b[1]
+}
+
+#[test]
+fn issue12_gate_reports_the_front_distance_and_can_gate_on_it() {
+    let (c, sph, fem) = pair(0.92, 40.0);
+    let s = compare_runs(&c, &sph, &fem).summary;
+    let (mean, mean_w, max) = ecap_compare::gate::front_distance(&s).expect("front distance");
+    assert!(mean > 0.0 && max >= mean && (mean_w - mean / W).abs() < 1e-12, "{mean} {mean_w} {max}");
+    let rel = s.metrics["tip_height_mm"].rel_diff.unwrap().abs();
+    let ok = gate(&s, rel + 0.01, None).expect("tip within tolerance");
+    assert!(ok.contains("front distance mean") && ok.contains("not gated"), "{ok}");
+    assert!(gate(&s, rel + 0.01, Some(2.0 * mean_w)).is_ok());
+    let err = gate(&s, rel + 0.01, Some(0.5 * mean_w)).expect_err("front distance over its tolerance");
+    assert!(err.starts_with("gate fails") && err.contains("% W"), "{err}");
+    // The profile is in summary.json beside the gated tip.
+    let tip = &s.metrics["tip_height_mm"];
+    let prof = tip.extra["profile_sph_mm"].as_array().expect("profile");
+    assert_eq!(prof.len(), 5);
+    assert_eq!(tip.extra["tip_depth_w"], 0.1);
+    // The gated tip is the profile's 0.1 W point.
+    assert!((prof[2].as_f64().unwrap() - tip.sph.unwrap()).abs() < 1e-12);
 }

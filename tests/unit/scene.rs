@@ -397,3 +397,44 @@ fn piston_motion_ramps_then_runs_at_the_case_speed() {
         assert!((m.time_at(m.travel(t)) - t).abs() < 1e-12 * (1.0 + t / tr) * tr);
     }
 }
+
+#[test]
+fn issue12_an_old_tip_tolerance_is_rejected_with_a_pointer_to_tip_depth_w() {
+    let old = with("[metrics]\n", "[metrics]\ntip_tolerance_mm = 0.625\n");
+    let err = Case::parse(&old, "old.toml").expect_err("retired field");
+    match &err {
+        CaseError::Invalid { path, field, reason } => {
+            assert_eq!(path, "old.toml");
+            assert_eq!(field, "metrics.tip_tolerance_mm");
+            assert!(reason.contains("metrics.tip_depth_w"), "{reason}");
+        }
+        e => panic!("expected a field error, got {e}"),
+    }
+    let msg = err.to_string();
+    assert!(msg.contains("metrics.tip_tolerance_mm") && msg.contains("use metrics.tip_depth_w"), "{msg}");
+    // The new fields are checked too.
+    for (new, needles) in [
+        ("tip_depth_w = 0.0", &["metrics.tip_depth_w", "> 0"][..]),
+        ("tip_depth_w = 2.5", &["metrics.tip_depth_w", "at most 2"][..]),
+    ] {
+        let msg = error(&with("tip_depth_w = 0.1", new));
+        for n in needles {
+            assert!(msg.contains(n), "`{new}`: {msg}");
+        }
+    }
+    let msg = error(&with(
+        "tip_height_rel_tolerance = 0.25",
+        "tip_height_rel_tolerance = 0.25\nfront_distance_w = -0.01",
+    ));
+    assert!(msg.contains("gate.front_distance_w"), "{msg}");
+    // The bundled case states the default depth, 0.1 W = 1.25 mm; a front-distance gate is optional.
+    let c = Case::parse(GOOD, "good.toml").expect("valid");
+    assert_eq!(c.tip_depth_w(), 0.1);
+    assert!((c.tip_depth_mm() - 1.25).abs() < 1e-12);
+    let c = Case::parse(
+        &with("tip_height_rel_tolerance = 0.25", "tip_height_rel_tolerance = 0.25\nfront_distance_w = 0.02"),
+        "g.toml",
+    )
+    .expect("valid");
+    assert_eq!(c.file.gate.front_distance_w, Some(0.02));
+}

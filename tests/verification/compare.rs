@@ -20,8 +20,12 @@ fn coarse_psi45_benchmark_gate_and_metrics() {
     assert!(t0.elapsed().as_secs_f64() < 120.0, "report took {:?}", t0.elapsed());
     // The gate passes at the case's tolerance and fails at 1e-4.
     let tol = case.file.gate.tip_height_rel_tolerance;
-    assert!(ecap_compare::gate(&s, tol).is_ok(), "{:?}", ecap_compare::gate(&s, tol));
-    assert!(ecap_compare::gate(&s, 1e-4).is_err());
+    assert!(
+        ecap_compare::gate(&s, tol, case.file.gate.front_distance_w).is_ok(),
+        "{:?}",
+        ecap_compare::gate(&s, tol, case.file.gate.front_distance_w)
+    );
+    assert!(ecap_compare::gate(&s, 1e-4, None).is_err());
     let m = |k: &str| &s.metrics[k];
     for method in ["sph", "fem"] {
         let v = |k: &str| if method == "sph" { m(k).sph } else { m(k).fem }.expect(k);
