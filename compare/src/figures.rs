@@ -376,7 +376,7 @@ pub struct FrontEndCurve<'a> {
     pub name: &'a str,
     /// Colour.
     pub colour: RGBColor,
-    /// Deformed outline (closed loop).
+    /// The material's surface (closed loop) the tip is measured on.
     pub boundary: &'a [Vec2],
     /// Leading face polyline.
     pub face: &'a [Vec2],

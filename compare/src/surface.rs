@@ -7,12 +7,15 @@
 //! the 0.5 level line of a kernel-interpolated colour function ([`colour_surface`], kept
 //! as a cross-check): the level line rounds every convex corner over about 1.4 dx, and the
 //! front is a wedge whose apex is such a corner. Rounding a wedge moves its apex back and
-//! widens it at a given depth behind the apex: on a 90° wedge of particles at dx = 0.625
-//! mm it adds 0.73 mm (15 %) to the tip height at 0.2 W, more on acute wedges, an O(dx)
-//! bias in the gated number that FEM's node loop does not have. Moving a wedge's sides
-//! out by dx/2 only translates the wedge (mitre joins), so its tip height at any depth is
-//! unchanged. Both outlines are continuous in the points' positions; the tip is clipped by
-//! interpolation along them, so it moves continuously with the solution, not by rows.
+//! widens it at a given depth behind the apex: on a 90° wedge of lattice particles at
+//! dx = 0.625 mm it adds 0.73 mm (15 %) to the tip height at 0.2 W, and on the coarse
+//! psi = 45° run it reads 3.13 mm where the offset loop and FEM read 2.51 mm at 0.1 W: an
+//! O(dx) bias in the gated number that FEM's node loop does not have. Moving a wedge's
+//! sides out by dx/2 only translates the wedge (mitre joins), so its tip height at any
+//! depth is unchanged (exactly for apex angles of 60° and more; below that the mitre is
+//! capped at dx and the apex cut). Both outlines are continuous in the points' positions
+//! and the tip is clipped by interpolation along them, so it moves continuously with the
+//! solution, not by whole rows.
 
 use crate::geometry::signed_area;
 use ecap_scene::{Discretisation, Frame, RunResult, Surfaces, Vec2};

@@ -27,6 +27,20 @@ fn coarse_psi45_benchmark_gate_and_metrics() {
     );
     assert!(ecap_compare::gate(&s, 1e-4, None).is_err());
     let m = |k: &str| &s.metrics[k];
+    // Issue 12: the front profile grows with depth for both methods, and the two fronts
+    // (within 2 W of each foremost point) lie within 5 % W of each other on average
+    // (measured 2.1 % W at the coarse resolution).
+    for method in ["sph", "fem"] {
+        let prof: Vec<f64> = m("tip_height_mm").extra[&format!("profile_{method}_mm")]
+            .as_array()
+            .expect("profile")
+            .iter()
+            .map(|v| v.as_f64().expect("profile value"))
+            .collect();
+        assert!(prof.windows(2).all(|w| w[1] > w[0]), "{method} profile {prof:?}");
+    }
+    let (mean, mean_w, _) = ecap_compare::gate::front_distance(&s).expect("front distance");
+    assert!(mean > 0.0 && mean_w < 0.05, "front distance {mean} mm");
     for method in ["sph", "fem"] {
         let v = |k: &str| if method == "sph" { m(k).sph } else { m(k).fem }.expect(k);
         // Shear angle within 10 % of atan(1/gamma) with Iwahashi's gamma (30.8° at psi = 45°).
