@@ -577,8 +577,14 @@ fn compare(
         }
         results.push(r);
     }
-    let summary = ecap_compare::report::write_report(case, &results[0], &results[1], dir)
-        .with_context(|| format!("writing the report in {}", dir.display()))?;
+    let summary = ecap_compare::report::write_report(
+        case,
+        &results[0],
+        &results[1],
+        dir,
+        ecap_bench::studies::find_reference(case).as_ref(),
+    )
+    .with_context(|| format!("writing the report in {}", dir.display()))?;
     Ok(summary)
 }
 

@@ -155,8 +155,14 @@ pub fn run_cases(opts: &Options) -> Result<Vec<CaseRuns>> {
         }
         let fem = runs.pop().expect("two runs");
         let sph = runs.pop().expect("two runs");
-        ecap_compare::report::write_report(&case, &sph, &fem, &dir)
-            .with_context(|| format!("writing the report in {}", dir.display()))?;
+        ecap_compare::report::write_report(
+            &case,
+            &sph,
+            &fem,
+            &dir,
+            crate::studies::find_reference(&case).as_ref(),
+        )
+        .with_context(|| format!("writing the report in {}", dir.display()))?;
         let cmp = compare_runs(&case, &sph, &fem);
         out.push(CaseRuns { case, sph, fem, cmp, reused });
     }

@@ -449,3 +449,13 @@ pub fn stability(
         })
         .collect())
 }
+
+/// The case's converged reference: `out/<case>/sweep/reference.json` (the user's newest sweep)
+/// or else the committed `reports/<case>/sweep/reference.json`; one for another case is ignored.
+pub fn find_reference(case: &Case) -> Option<ecap_compare::convergence::ReferenceSource> {
+    ["out", "reports"].iter().find_map(|root| {
+        let path = Path::new(root).join(&case.file.name).join("sweep").join("reference.json");
+        let file = ReferenceFile::read(&path).ok().filter(|f| f.case == case.file.name)?;
+        Some(ecap_compare::convergence::ReferenceSource { path: path.display().to_string(), file })
+    })
+}

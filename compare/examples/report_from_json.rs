@@ -20,7 +20,7 @@ fn main() -> ExitCode {
         let case = ecap_scene::resolve_case(case).map_err(|e| e.to_string())?;
         let (sph, fem) = (load(sph)?, load(fem)?);
         let t0 = std::time::Instant::now();
-        let s = ecap_compare::write_report(&case, &sph, &fem, std::path::Path::new(out))
+        let s = ecap_compare::write_report(&case, &sph, &fem, std::path::Path::new(out), None)
             .map_err(|e| e.to_string())?;
         Ok(format!("{} ({:.2} s)", s.gate.message, t0.elapsed().as_secs_f64()))
     };

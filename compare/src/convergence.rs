@@ -165,3 +165,69 @@ impl ReferenceFile {
         serde_json::from_str(&text).map_err(|e| fail(e.to_string()))
     }
 }
+
+/// A sweep's reference file and where it was read from.
+#[derive(Clone, Debug)]
+pub struct ReferenceSource {
+    /// The file, as given or found.
+    pub path: String,
+    /// Its contents.
+    pub file: ReferenceFile,
+}
+
+/// One metric of a comparison against the converged FEM value.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ReferenceRow {
+    /// The converged FEM value.
+    pub value: f64,
+    /// Its relative uncertainty (GCI_fine).
+    pub gci_fine: f64,
+    /// Its band.
+    pub band: [f64; 2],
+    /// Whether the FEM ladder was in the asymptotic range.
+    pub asymptotic: bool,
+    /// Finest FEM rung of the sweep, mm.
+    pub finest_h_mm: f64,
+    /// This comparison's SPH and FEM values.
+    pub sph: Option<f64>,
+    /// See `sph`.
+    pub fem: Option<f64>,
+    /// Relative errors against `value`.
+    pub sph_error: Option<f64>,
+    /// See `sph_error`.
+    pub fem_error: Option<f64>,
+}
+
+/// Each method's error against a sweep's converged FEM values (in `summary.json`).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ReferenceCheck {
+    /// The `reference.json` read.
+    pub source: String,
+    /// Per metric key.
+    pub metrics: std::collections::BTreeMap<String, ReferenceRow>,
+}
+
+impl ReferenceSource {
+    /// The FEM estimates against the values `(sph, fem)` of each metric `key`.
+    pub fn check(&self, values: impl Fn(&str) -> (Option<f64>, Option<f64>)) -> ReferenceCheck {
+        let mut metrics = std::collections::BTreeMap::new();
+        for (key, e) in self.file.estimates.get("fem").into_iter().flatten() {
+            let (sph, fem) = values(key);
+            metrics.insert(
+                key.clone(),
+                ReferenceRow {
+                    value: e.value,
+                    gci_fine: e.gci_fine,
+                    band: e.band,
+                    asymptotic: e.asymptotic,
+                    finest_h_mm: e.finest_h_mm,
+                    sph,
+                    fem,
+                    sph_error: sph.map(|v| e.error(v)),
+                    fem_error: fem.map(|v| e.error(v)),
+                },
+            );
+        }
+        ReferenceCheck { source: self.path.clone(), metrics }
+    }
+}

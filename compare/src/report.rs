@@ -2,6 +2,7 @@
 //! files of each method's final state. Every file is written atomically (temp + rename);
 //! `report.md` is written last.
 
+use crate::convergence::ReferenceSource;
 use crate::error::CompareError;
 use crate::field::{FieldMap, FieldSampler, Grid, sample_on_grid, union_bbox};
 use crate::figures::{
@@ -34,9 +35,12 @@ pub fn write_report(
     sph: &RunResult,
     fem: &RunResult,
     out_dir: &Path,
+    reference: Option<&ReferenceSource>,
 ) -> Result<ComparisonSummary, CompareError> {
     std::fs::create_dir_all(out_dir).map_err(|e| CompareError::io(out_dir, e))?;
-    let cmp = compare_runs(case, sph, fem);
+    let mut cmp = compare_runs(case, sph, fem);
+    cmp.summary.reference = reference
+        .map(|r| r.check(|key| cmp.summary.metrics.get(key).map_or((None, None), |e| (e.sph, e.fem))));
     write_figures(case, sph, fem, &cmp, out_dir)?;
     crate::tables::write_metrics(&out_dir.join("metrics.csv"), &cmp.summary)?;
     crate::tables::write_force(&out_dir.join("force_history.csv"), &[sph, fem])?;
@@ -306,6 +310,46 @@ fn front_section(md: &mut String, cmp: &Comparison, w: f64) {
     md.push('\n');
 }
 
+/// Both methods against the converged FEM values of the case's sweep, or a note that none exists.
+fn reference_section(md: &mut String, cmp: &Comparison, name: &str) {
+    md.push_str("\n## Against the converged FEM reference\n\n");
+    let Some(r) = &cmp.summary.reference else {
+        let _ = writeln!(
+            md,
+            "No converged reference exists for this case: `ecap-bench sweep {name}` writes one \
+             (`reference.json`: each metric's Richardson value and Roache GCI from the three finest FEM rungs), \
+             which `compare` then reads. The errors below the paper's and the analytical values are all there is."
+        );
+        return;
+    };
+    let _ = writeln!(
+        md,
+        "From `{}`: the FEM's converged value of each metric with its uncertainty (GCI); *not asymptotic* \
+         means the three finest rungs did not converge monotonically at a plausible order, and the value is the \
+         finest rung's.\n",
+        r.source
+    );
+    md.push_str("| metric | converged FEM value | band | finest FEM rung | SPH here | SPH error | FEM here | FEM error |\n");
+    md.push_str("|---|---|---|---|---|---|---|---|\n");
+    for (key, row) in &r.metrics {
+        let pct = |v: Option<f64>| v.map_or("–".to_string(), |v| format!("{:.1} %", 100.0 * v));
+        let _ = writeln!(
+            md,
+            "| `{key}` | {:.4} ± {:.1} %{} | [{:.4}, {:.4}] | {} mm | {} | {} | {} | {} |",
+            row.value,
+            100.0 * row.gci_fine,
+            if row.asymptotic { "" } else { " (not asymptotic)" },
+            row.band[0],
+            row.band[1],
+            row.finest_h_mm,
+            num(row.sph, 4),
+            pct(row.sph_error),
+            num(row.fem, 4),
+            pct(row.fem_error)
+        );
+    }
+}
+
 fn markdown(case: &Case, sph: &RunResult, fem: &RunResult, cmp: &Comparison) -> String {
     let f = &case.file;
     let s = &case.scene;
@@ -385,6 +429,7 @@ fn markdown(case: &Case, sph: &RunResult, fem: &RunResult, cmp: &Comparison) -> 
         f.gate.front_distance_w.map_or("not gated".to_string(), |t| format!("{t}")),
     );
     front_section(&mut md, cmp, s.die.width);
+    reference_section(&mut md, cmp, &f.name);
 
     md.push_str("\n## Metrics\n\n");
     md.push_str("| metric | unit | SPH | FEM | (SPH−FEM)/FEM | paper SPH / FEM | analytic | tolerance | pass SPH / FEM |\n");
@@ -438,8 +483,9 @@ fn markdown(case: &Case, sph: &RunResult, fem: &RunResult, cmp: &Comparison) -> 
     }
     md.push_str(
         "\n`rel_diff` is left empty unless both runs ended at the same stroke. The analytic force is the \
-         energy-balance estimate W (sigma_y0 eps + H eps²/2) with Iwahashi's eps (for psi = 0, H = 0 the \
-         slip-line 2k W); the analytic shear angle is atan(1/gamma) with gamma = sqrt3 eps_Iwahashi.\n",
+         energy-balance estimate W (sigma_y0 eps + H eps²/2) with Iwahashi's eps; `bound` is the die's \
+         pressing-force bound of SPEC §5.7 (Segal's 2k cot(phi/2) for a sharp die, exact only for the sharp 90° die \
+         and H = 0; Alkorta & Gil Sevillano's upper bound for an outer arc); the analytic shear angle is atan(1/gamma) with gamma = sqrt3 eps_Iwahashi.\n",
     );
 
     md.push_str("\n## Runs\n");

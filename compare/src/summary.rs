@@ -119,6 +119,10 @@ pub struct ComparisonSummary {
     pub runs: Runs,
     /// The gate at the case's tolerance.
     pub gate: GateRecord,
+    /// Each method against the converged FEM values of the case's sweep (`reference.json`),
+    /// when one was found.
+    #[serde(default)]
+    pub reference: Option<crate::convergence::ReferenceCheck>,
 }
 
 /// Everything computed from the two runs (the summary plus what the figures need).
@@ -316,6 +320,8 @@ pub fn compare_runs(case: &Case, sph: &RunResult, fem: &RunResult) -> Comparison
         scene.die.width * (mat.yield_stress * eps + 0.5 * mat.hardening_modulus * eps * eps)
     };
     let force_estimate = energy(psi);
+    let bound =
+        iwahashi1996::pressure_bound(phi, psi, scene.die.r_inner, mat.yield_stress, mat.hardening_modulus);
     put(
         "mean_force_n_per_mm",
         ms.mean_force_n_per_mm,
@@ -323,9 +329,10 @@ pub fn compare_runs(case: &Case, sph: &RunResult, fem: &RunResult) -> Comparison
         rel(ms.mean_force_n_per_mm, mf.mean_force_n_per_mm, comparable),
         Some(force_estimate),
         vec![
+            ("bound_n_per_mm", json!(bound.pressure * scene.die.width)),
             (
-                "slip_line_n_per_mm",
-                json!(iwahashi1996::slip_line_pressure(mat.yield_stress) * scene.die.width),
+                "bound",
+                json!(format!("{}: {}", bound.name, if bound.exact { "exact" } else { "upper bound" })),
             ),
             ("energy_balance_at_psi_eff_sph", json!(ms.psi_eff_deg.map(|p| energy(p.to_radians())))),
             ("energy_balance_at_psi_eff_fem", json!(mf.psi_eff_deg.map(|p| energy(p.to_radians())))),
@@ -347,7 +354,7 @@ pub fn compare_runs(case: &Case, sph: &RunResult, fem: &RunResult) -> Comparison
     );
 
     let mut summary = ComparisonSummary {
-        schema: 2,
+        schema: 3,
         case: case.file.name.clone(),
         origin: case.origin.clone(),
         stroke_mm: settings.stroke_mm,
@@ -360,6 +367,7 @@ pub fn compare_runs(case: &Case, sph: &RunResult, fem: &RunResult) -> Comparison
             pass: false,
             message: String::new(),
         },
+        reference: None,
     };
     let verdict = crate::gate::gate(&summary, summary.gate.tolerance, summary.gate.front_distance_w);
     summary.gate.pass = verdict.is_ok();

@@ -498,7 +498,7 @@ fn scratch(name: &str) -> std::path::PathBuf {
 fn report_writes_every_file_with_real_content() {
     let (c, sph, fem) = pair(1.0, 40.0);
     let dir = scratch("report");
-    let summary = write_report(&c, &sph, &fem, &dir).expect("report");
+    let summary = write_report(&c, &sph, &fem, &dir, None).expect("report");
     for f in [
         "report.md",
         "summary.json",
@@ -584,7 +584,7 @@ fn report_of_a_failed_and_a_missing_method_still_has_their_sections() {
     let (c, sph, _) = pair(1.0, 20.0);
     let fem = RunResult::not_implemented(Method::Fem, "fagan2012-psi45", 0.625, 40.0);
     let dir = scratch("failed");
-    let s = write_report(&c, &sph, &fem, &dir).expect("report");
+    let s = write_report(&c, &sph, &fem, &dir, None).expect("report");
     assert!(!s.gate.pass);
     assert!(s.metrics["tip_height_mm"].sph.is_some());
     assert!(s.metrics["tip_height_mm"].fem.is_none());
@@ -918,4 +918,31 @@ fn issue12_gate_reports_the_front_distance_and_can_gate_on_it() {
     assert_eq!(tip.extra["tip_depth_w"], 0.1);
     // The gated tip is the profile's 0.1 W point.
     assert!((prof[2].as_f64().unwrap() - tip.sph.unwrap()).abs() < 1e-12);
+}
+
+/// Issue 11: with a sweep's `reference.json`, the report gives each method's error against
+/// the converged FEM value; without one, it says none exists.
+#[test]
+fn issue11_report_measures_both_methods_against_the_converged_reference() {
+    use ecap_compare::convergence::{ReferenceFile, ReferenceSource, grid_convergence};
+    let (c, sph, fem) = pair(1.0, 40.0);
+    let dir = scratch("reference");
+    let plain = write_report(&c, &sph, &fem, &dir, None).expect("report");
+    assert!(plain.reference.is_none());
+    let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    assert!(md.contains("No converged reference exists"), "the report says so");
+    let force = plain.metrics["mean_force_n_per_mm"].clone();
+    let (fs, ff) = (force.sph.unwrap(), force.fem.unwrap());
+    let value = 1.1 * ff;
+    let est = grid_convergence(&[(1.0, value * 0.9), (0.5, value * 0.975), (0.25, value * 0.99375)]).unwrap();
+    assert!(est.asymptotic && (est.value - value).abs() < 1e-6 * value, "{est:?}");
+    let mut file = ReferenceFile { case: c.file.name.clone(), ..Default::default() };
+    file.estimates.entry("fem".into()).or_default().insert("mean_force_n_per_mm".into(), est);
+    let source = ReferenceSource { path: "ref.json".into(), file };
+    let s = write_report(&c, &sph, &fem, &dir, Some(&source)).expect("report");
+    let row = &s.reference.as_ref().expect("a reference check").metrics["mean_force_n_per_mm"];
+    assert!((row.fem_error.unwrap() - (ff - value).abs() / value).abs() < 1e-9);
+    assert!((row.sph_error.unwrap() - (fs - value).abs() / value).abs() < 1e-9);
+    let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    assert!(md.contains("From `ref.json`") && md.contains("`mean_force_n_per_mm`"));
 }

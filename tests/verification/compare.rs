@@ -16,7 +16,7 @@ fn coarse_psi45_benchmark_gate_and_metrics() {
     assert_eq!(fem.status, Status::Completed, "{}", fem.reason);
     let dir = std::env::temp_dir().join(format!("ecap-verify-compare-{}", std::process::id()));
     let t0 = std::time::Instant::now();
-    let s = ecap_compare::write_report(&case, &sph, &fem, &dir).expect("report");
+    let s = ecap_compare::write_report(&case, &sph, &fem, &dir, None).expect("report");
     assert!(t0.elapsed().as_secs_f64() < 120.0, "report took {:?}", t0.elapsed());
     // The gate passes at the case's tolerance and fails at 1e-4.
     let tol = case.file.gate.tip_height_rel_tolerance;
