@@ -133,6 +133,18 @@ pub enum Kernel {
     WendlandC2,
 }
 
+/// SPH time integrator.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Integrator {
+    /// Kick–drift–kick velocity Verlet: one rate evaluation per step, the rates of the
+    /// step's end reused as the next step's start.
+    #[default]
+    KickDriftKick,
+    /// Improved Euler (Heun) predictor–corrector: two rate evaluations per step (for studies).
+    PredictorCorrector,
+}
+
 /// SPH numerics; every default states its unit and reason.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
@@ -162,6 +174,9 @@ pub struct SphSettings {
     /// momentum equations (true: exact for linear velocity fields, also at the free and
     /// contact surfaces; false: the plain SPH sums).
     pub gradient_correction: bool,
+    /// Time integrator (kick–drift–kick: one rate evaluation per step, half the cost of the
+    /// predictor–corrector at the same CFL number).
+    pub integrator: Integrator,
 }
 
 impl Default for SphSettings {
@@ -178,6 +193,7 @@ impl Default for SphSettings {
             xsph: 0.0,
             contact_stiffness: 1.0,
             gradient_correction: true,
+            integrator: Integrator::KickDriftKick,
         }
     }
 }

@@ -18,7 +18,9 @@ pub mod validate;
 pub mod vec2;
 pub mod wilkins_return;
 
-pub use case::{Case, CaseFile, Element, FemSettings, Kernel, ResolutionName, Scene, SphSettings};
+pub use case::{
+    Case, CaseFile, Element, FemSettings, Integrator, Kernel, ResolutionName, Scene, SphSettings,
+};
 pub use die::{Die, Piston, WallQuery};
 pub use error::CaseError;
 pub use material::Material;

@@ -4,10 +4,20 @@
 //! Each measurement sets the billet on the die, advances the piston well into its ramp
 //! (warm-up, so contact and neighbour rebuilds are active), then times `STEPS` steps and
 //! prints the rate with the share of each solver stage.
+//!
+//! Then a whole-run figure per integrator: the case at 1.0 mm spacing pressed over
+//! `WHOLE_RUN_STROKE_MM` (the head well past the corner, so the shear zone, the contact
+//! with both channels and the rebuilds of a deforming billet are all in it), from the
+//! resting start, particle-steps/s over the entire run.
 
-use ecap_scene::{ResolutionName, resolve_case};
+use ecap_scene::{Integrator, Quiet, ResolutionName, resolve_case};
 use ecap_sph::{Simulation, ecap};
 use std::time::Instant;
+
+/// Piston travel of the whole-run figure, mm (half the case's 40 mm stroke).
+const WHOLE_RUN_STROKE_MM: f64 = 20.0;
+/// Particle spacing of the whole-run figure, mm.
+const WHOLE_RUN_SPACING_MM: f64 = 1.0;
 
 const STEPS: u64 = 400;
 const WARMUP: u64 = 50;
@@ -52,5 +62,39 @@ fn main() {
                 );
             });
         }
+    }
+    whole_runs(&case, max_threads);
+}
+
+/// Particle-steps/s over a shortened but fully deformed ECAP run, per integrator.
+fn whole_runs(case: &ecap_scene::Case, threads: usize) {
+    println!("\nwhole run: dx {WHOLE_RUN_SPACING_MM} mm, stroke {WHOLE_RUN_STROKE_MM} mm, {threads} threads");
+    println!(
+        "{:>20} {:>9} {:>8} {:>8} {:>16}  stages (share of time)",
+        "integrator", "particles", "steps", "wall_s", "particle-steps/s"
+    );
+    let mut scene = case.scene.clone();
+    scene.stroke = WHOLE_RUN_STROKE_MM;
+    scene.frames = vec![];
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool");
+    for integrator in [Integrator::PredictorCorrector, Integrator::KickDriftKick] {
+        let mut settings = case.sph_settings(ResolutionName::Coarse);
+        settings.spacing_mm = WHOLE_RUN_SPACING_MM;
+        settings.integrator = integrator;
+        let res = pool.install(|| ecap_sph::run(&scene, &settings, "bench", &Quiet)).expect("run");
+        let c = &res.cost;
+        let rate = c.steps as f64 * c.points as f64 / c.wall_s;
+        let shares: Vec<String> =
+            c.stages.seconds.iter().map(|(k, v)| format!("{k} {:.0}%", 100.0 * v / c.wall_s)).collect();
+        println!(
+            "{:>20} {:>9} {:>8} {:>8.2} {:>16.3e}  {} ({:?})",
+            format!("{integrator:?}"),
+            c.points,
+            c.steps,
+            c.wall_s,
+            rate,
+            shares.join(", "),
+            res.status
+        );
     }
 }

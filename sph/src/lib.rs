@@ -6,13 +6,17 @@
 
 pub mod body;
 pub mod cell_list;
+mod contact;
 pub mod ecap;
 pub mod gray2001_artificial_stress;
+mod integrator;
 pub mod jaumann;
 pub mod kernel;
 pub mod monaghan1992_viscosity;
+mod rates;
 pub mod rings;
 pub mod simulation;
+mod state;
 pub mod walls;
 
 pub use body::{Body, Particles};

@@ -1,37 +1,19 @@
-//! The updated-Lagrangian elastoplastic SPH system and its time step (SPEC §2).
-//!
-//! Per particle a, summed over neighbours b in gather form (no write races):
-//! - velocity gradient: `L_a = -sum_b (m_b/rho_b) (v_a - v_b) (x) grad_a W_ab`, corrected
-//!   (Bonet & Lok 1999, setting `gradient_correction`) as `L_a M_a^-1` with
-//!   `M_a = sum_b (m_b/rho_b) (x_b - x_a) (x) grad_a W_ab`, exact for linear velocity fields
-//!   also at free and contact surfaces;
-//! - continuity: `drho_a/dt = -rho_a tr(L_a)` (corrected), or the plain
-//!   `sum_b m_b (v_a - v_b) . grad_a W_ab`;
-//! - momentum: `dv_a/dt = sum_b m_b (sigma_a M_a^-1/rho_a² + sigma_b M_b^-1/rho_b² +
-//!   (R_a + R_b) f_ab^n - Pi_ab I) . grad_a W_ab + F_contact/m_a`, `sigma = S - p I`
-//!   (antisymmetric in a, b: momentum is conserved; `M^-1` from the previous stage, so the
-//!   sums need one neighbour pass);
-//! - equation of state `p = K (rho/rho0 - 1)`; Jaumann stress rate ([`crate::jaumann`]);
-//!   Wilkins radial return (`ecap_scene::wilkins_return`) after every stage;
-//! - XSPH (optional): `dx_a/dt = v_a + eps sum_b (m_b/rho_ab) (v_b - v_a) W_ab`.
-//!
-//! Time integration: improved Euler (Heun) predictor–corrector,
-//! `y* = y + dt f(y)`, `y' = y + dt/2 (f(y) + f(y*))`, with `dt = C h / (c + |v|max)`.
-//! Plastic strain accumulates in the corrector only; the predictor's return keeps the
-//! predicted deviator admissible.
+//! The elastoplastic SPH system and its step loop (SPEC §2): the particle state, the
+//! rates of a stage ([`crate::rates`]), wall contact ([`crate::contact`]) and the time
+//! integrator ([`crate::integrator`]), with the energy integrals, the stability checks and
+//! the stage timers.
 
 use crate::SphError;
 use crate::body::Particles;
 use crate::cell_list::NeighbourList;
-use crate::gray2001_artificial_stress::artificial_stress;
-use crate::jaumann::stress_rate;
+use crate::contact::{Clearance, wall_contact};
+use crate::integrator;
 use crate::kernel::SmoothingKernel;
-use crate::monaghan1992_viscosity::viscosity;
+use crate::rates::{IDENTITY, Physics, Rate, pair_pass, prepare};
+use crate::state::State;
 use crate::walls::{CONTACT_DAMPING_RATIO, ContactLaw, Wall};
 use ecap_scene::vec2::norm;
-use ecap_scene::wilkins_return::radial_return;
-use ecap_scene::{Material, SphSettings, StageTimers, Vec2};
-use rayon::prelude::*;
+use ecap_scene::{Integrator, Material, SphSettings, StageTimers, Vec2};
 use std::time::Instant;
 
 /// Everything a simulation starts from.
@@ -53,73 +35,6 @@ pub struct Failure {
     /// What happened.
     pub reason: String,
 }
-
-/// Per-particle rates of one stage.
-#[derive(Clone, Copy, Debug, Default)]
-struct Rate {
-    /// Acceleration, mm/s².
-    acc: [f64; 2],
-    /// Position rate (velocity, XSPH-corrected), mm/s.
-    vel: [f64; 2],
-    /// Density rate, t/mm³/s.
-    drho: f64,
-    /// Deviatoric stress rate `[xx, yy, zz, xy]`, MPa/s.
-    ds: [f64; 4],
-    /// Inverse of the gradient-correction matrix, row-major (identity when uncorrected).
-    minv: [f64; 4],
-}
-
-/// What the pair sums read of a particle, packed in one record (two cache lines) and
-/// refreshed before every stage.
-#[derive(Clone, Copy, Debug, Default)]
-struct Prep {
-    /// Position, mm.
-    x: Vec2,
-    /// Velocity, mm/s.
-    v: Vec2,
-    /// Density, t/mm³.
-    rho: f64,
-    /// Mass, t/mm.
-    m: f64,
-    /// `m/rho`, mm².
-    vol: f64,
-    /// `(sigma/rho²) M^-1` (the gradient-corrected stress term), row-major `[xx, xy, yx, yy]`.
-    sr: [f64; 4],
-    /// Artificial stress `[xx, yy, xy]`.
-    ra: [f64; 3],
-}
-
-/// Cached clearance from a fixed wall: the query point and the distance the particle may
-/// move from it before it can touch the wall (the signed distance is 1-Lipschitz).
-#[derive(Clone, Copy, Debug)]
-struct Clearance {
-    at: Vec2,
-    free: f64,
-}
-
-/// Constants of the pair sums.
-#[derive(Clone, Copy, Debug)]
-struct Physics {
-    kernel: SmoothingKernel,
-    bulk: f64,
-    shear: f64,
-    rho0: f64,
-    c: f64,
-    alpha: f64,
-    beta: f64,
-    eps_as: f64,
-    n_as: f64,
-    n_as_int: Option<i32>,
-    inv_w_dx: f64,
-    xsph: f64,
-    correct: bool,
-}
-
-/// Smallest determinant of the correction matrix (1 for a full neighbourhood) at which the
-/// gradient is corrected; below it (a nearly isolated particle) the plain sum is used.
-const MIN_CORRECTION_DET: f64 = 0.05;
-
-const IDENTITY: [f64; 4] = [1.0, 0.0, 0.0, 1.0];
 
 /// Indices of the solver's stage timers.
 #[derive(Clone, Copy)]
@@ -148,23 +63,21 @@ pub struct Simulation {
     walls: Vec<Wall>,
     contact: ContactLaw,
     skin: f64,
-    // State at the start of the step.
+    integrator: Integrator,
     reference: Vec<Vec2>,
     mass: Vec<f64>,
-    x: Vec<Vec2>,
-    v: Vec<Vec2>,
-    rho: Vec<f64>,
-    s: Vec<[f64; 4]>,
+    /// The state at the start of the step.
+    now: State,
     eps_p: Vec<f64>,
-    // Predicted state.
-    xp: Vec<Vec2>,
-    vp: Vec<Vec2>,
-    rhop: Vec<f64>,
-    sp: Vec<[f64; 4]>,
-    // Work arrays.
+    /// The predicted state.
+    pred: State,
+    /// Rates at the start of the step and at the predicted state.
     k1: Vec<Rate>,
     k2: Vec<Rate>,
-    prep: Vec<Prep>,
+    /// Whether `k1` holds the rates of the kick–drift–kick's current state (false after
+    /// the velocities were set from outside).
+    k1_current: bool,
+    prep: Vec<crate::rates::Prep>,
     wall_force1: Vec<f64>,
     wall_force2: Vec<f64>,
     clearance: Vec<Clearance>,
@@ -227,6 +140,7 @@ impl Simulation {
         // Slots: twice the neighbours of a square lattice at the initial spacing.
         let stride = (2.0 * std::f64::consts::PI * radius * radius / area).ceil() as usize + 8;
         let x = body.positions;
+        let state = State::at_rest(x.clone(), material.density);
         let nw = walls.len();
         let max_wall_speed = walls.iter().map(|w| w.speed(f64::INFINITY).abs()).fold(0.0, f64::max);
         let mut sim = Simulation {
@@ -237,23 +151,19 @@ impl Simulation {
             walls,
             contact,
             skin,
-            reference: x.clone(),
+            integrator: settings.integrator,
+            reference: x,
             mass: vec![mass_a; n],
-            xp: x.clone(),
-            x,
-            v: vec![[0.0; 2]; n],
-            rho: vec![material.density; n],
-            s: vec![[0.0; 4]; n],
+            pred: state.clone(),
+            now: state,
             eps_p: vec![0.0; n],
-            vp: vec![[0.0; 2]; n],
-            rhop: vec![material.density; n],
-            sp: vec![[0.0; 4]; n],
             k1: vec![Rate::default(); n],
             k2: vec![Rate::default(); n],
-            prep: vec![Prep::default(); n],
+            k1_current: false,
+            prep: vec![Default::default(); n],
             wall_force1: vec![0.0; n * nw],
             wall_force2: vec![0.0; n * nw],
-            clearance: vec![Clearance { at: [f64::INFINITY; 2], free: 0.0 }; n * nw],
+            clearance: vec![Clearance::UNKNOWN; n * nw],
             plastic_increment: vec![0.0; n],
             neighbours: NeighbourList::new(n, radius, stride),
             t: 0.0,
@@ -278,17 +188,19 @@ impl Simulation {
         for (k2, k1) in sim.k2.iter_mut().zip(&sim.k1) {
             k2.minv = k1.minv;
         }
+        sim.k1_current = true;
         Ok(sim)
     }
 
     /// Sets every particle's velocity (before the first step, for impact-type tests).
     pub fn set_velocity(&mut self, v: impl Fn(Vec2) -> Vec2) {
-        for (vi, xi) in self.v.iter_mut().zip(&self.x) {
+        for (vi, xi) in self.now.v.iter_mut().zip(&self.now.x) {
             *vi = v(*xi);
         }
-        self.kinetic = kinetic_energy(&self.mass, &self.v);
+        self.k1_current = false;
+        self.kinetic = kinetic_energy(&self.mass, &self.now.v);
         self.kinetic0 = self.kinetic;
-        self.v_max = self.v.iter().map(|u| norm(*u)).fold(0.0, f64::max);
+        self.v_max = self.now.v.iter().map(|u| norm(*u)).fold(0.0, f64::max);
     }
 
     /// Time step the CFL condition allows now, s.
@@ -303,18 +215,44 @@ impl Simulation {
             return Err(Failure { reason: format!("time step collapsed to {dt:e} s") });
         }
         let t0 = Instant::now();
-        if 2.0 * self.neighbours.max_displacement(&self.x) > self.skin {
+        if 2.0 * self.neighbours.max_displacement(&self.now.x) > self.skin {
             self.rebuild_neighbours()?;
         }
         let t1 = Instant::now();
         self.timers[Stage::Search as usize] += (t1 - t0).as_secs_f64();
 
-        // Stage 1 at (x, v, rho, S) and time t.
-        self.evaluate(false, self.t)?;
-        self.predict(dt);
+        // Stage 1 at (x, v, rho, S) and time t (kick–drift–kick: the last step's end).
+        let kdk = self.integrator == Integrator::KickDriftKick;
+        if !(kdk && self.k1_current) {
+            self.evaluate(false, self.t)?;
+        }
+        let tp = Instant::now();
+        integrator::predict(
+            self.integrator,
+            dt,
+            &self.material,
+            &self.now,
+            &self.eps_p,
+            &self.k1,
+            &mut self.pred,
+        );
+        self.timers[Stage::Integrate as usize] += tp.elapsed().as_secs_f64();
         // Stage 2 at the predicted state and time t + dt.
         self.evaluate(true, self.t + dt)?;
-        self.correct(dt);
+        let tc = Instant::now();
+        integrator::correct(
+            self.integrator,
+            dt,
+            &self.material,
+            &self.k1,
+            &self.k2,
+            &self.mass,
+            &self.pred.x,
+            &mut self.now,
+            &mut self.eps_p,
+            &mut self.plastic_increment,
+        );
+        self.timers[Stage::Stress as usize] += tc.elapsed().as_secs_f64();
 
         let t2 = Instant::now();
         let nw = self.walls.len();
@@ -328,17 +266,23 @@ impl Simulation {
             self.wall_work[w] += f * ds;
             self.external_work += f * ds;
         }
+        if kdk {
+            // The rates at the step's end start the next step.
+            std::mem::swap(&mut self.k1, &mut self.k2);
+            std::mem::swap(&mut self.wall_force1, &mut self.wall_force2);
+            self.k1_current = true;
+        }
         self.t += dt;
         self.steps += 1;
         let mut kinetic = 0.0;
         let mut v_max: f64 = 0.0;
         let mut finite = true;
-        for a in 0..self.x.len() {
-            let (v, x) = (self.v[a], self.x[a]);
+        for a in 0..self.now.x.len() {
+            let (v, x) = (self.now.v[a], self.now.x[a]);
             let v2 = v[0] * v[0] + v[1] * v[1];
             kinetic += 0.5 * self.mass[a] * v2;
             v_max = v_max.max(v2);
-            finite &= x[0].is_finite() && x[1].is_finite() && self.rho[a].is_finite();
+            finite &= x[0].is_finite() && x[1].is_finite() && self.now.rho[a].is_finite();
             self.plastic_work += self.plastic_increment[a];
         }
         self.kinetic = kinetic;
@@ -370,7 +314,7 @@ impl Simulation {
 
     fn rebuild_neighbours(&mut self) -> Result<(), Failure> {
         self.rebuilds += 1;
-        self.neighbours.rebuild(&self.x).map_err(|o| Failure {
+        self.neighbours.rebuild(&self.now.x).map_err(|o| Failure {
             reason: format!(
                 "particle {} has {} neighbours, more than the {} slots (particles clumped)",
                 o.particle,
@@ -384,107 +328,26 @@ impl Simulation {
     /// wall contact, into `k1` or `k2`.
     fn evaluate(&mut self, predicted: bool, t: f64) -> Result<(), Failure> {
         let t0 = Instant::now();
-        let (x, v, rho, s) = if predicted {
-            (&self.xp, &self.vp, &self.rhop, &self.sp)
-        } else {
-            (&self.x, &self.v, &self.rho, &self.s)
-        };
-        let phys = self.phys;
-        let mass = &self.mass;
+        let st = if predicted { &self.pred } else { &self.now };
         // The correction matrix of the latest evaluation (one stage old).
         let minv_of = if predicted { &self.k1 } else { &self.k2 };
-        // Pressure, sigma/rho² and artificial stress per particle.
-        self.prep.par_iter_mut().zip(minv_of.par_iter()).enumerate().with_min_len(512).for_each(
-            |(a, (pr, old))| {
-                let r = rho[a];
-                // Equation of state p = K (rho/rho0 - 1).
-                let p = phys.bulk * (r / phys.rho0 - 1.0);
-                let sig = [s[a][0] - p, s[a][1] - p, s[a][3]];
-                let inv_r2 = 1.0 / (r * r);
-                *pr = Prep {
-                    x: x[a],
-                    v: v[a],
-                    rho: r,
-                    m: mass[a],
-                    vol: mass[a] / r,
-                    sr: {
-                        let [xx, yy, xy] = [sig[0] * inv_r2, sig[1] * inv_r2, sig[2] * inv_r2];
-                        let m = if phys.correct { old.minv } else { IDENTITY };
-                        [
-                            xx * m[0] + xy * m[2],
-                            xx * m[1] + xy * m[3],
-                            xy * m[0] + yy * m[2],
-                            xy * m[1] + yy * m[3],
-                        ]
-                    },
-                    ra: if phys.eps_as > 0.0 { artificial_stress(sig, r, phys.eps_as) } else { [0.0; 3] },
-                };
-            },
-        );
+        prepare(&self.phys, st, &self.mass, minv_of, &mut self.prep);
         let t1 = Instant::now();
-        let prep = &self.prep;
-        let nl = &self.neighbours;
         let rates = if predicted { &mut self.k2 } else { &mut self.k1 };
-        rates.par_iter_mut().enumerate().with_min_len(256).for_each(|(a, out)| {
-            *out = if phys.kernel.is_wendland() {
-                pair_sums::<true>(&phys, nl.of(a), &prep[a], s[a], prep)
-            } else {
-                pair_sums::<false>(&phys, nl.of(a), &prep[a], s[a], prep)
-            };
-        });
+        pair_pass(&self.phys, &self.neighbours, &self.prep, &st.s, rates);
         let t2 = Instant::now();
-        // Contact with the walls.
-        let nw = self.walls.len();
-        let walls = &self.walls;
-        let law = self.contact;
         let forces = if predicted { &mut self.wall_force2 } else { &mut self.wall_force1 };
-        let worst = if nw == 0 {
-            None
-        } else {
-            rates
-                .par_iter_mut()
-                .zip(forces.par_chunks_mut(nw))
-                .zip(self.clearance.par_chunks_mut(nw))
-                .enumerate()
-                .with_min_len(512)
-                .map(|(a, ((rate, force), clear))| {
-                    let mut worst: Option<(f64, usize)> = None;
-                    for (w, wall) in walls.iter().enumerate() {
-                        force[w] = 0.0;
-                        let p = x[a];
-                        if wall.is_fixed() {
-                            let c = &mut clear[w];
-                            if norm([p[0] - c.at[0], p[1] - c.at[1]]) < c.free {
-                                continue;
-                            }
-                        }
-                        let prox = wall.proximity(p, t);
-                        if wall.is_fixed() {
-                            clear[w] = Clearance { at: p, free: -(prox.distance + law.offset) };
-                        }
-                        if worst.is_none_or(|(d, _)| prox.distance > d) {
-                            worst = Some((prox.distance, a));
-                        }
-                        if let Some((f, fn_)) = law.force(&prox, v[a]) {
-                            let inv_m = 1.0 / mass[a];
-                            rate.acc[0] += f[0] * inv_m;
-                            rate.acc[1] += f[1] * inv_m;
-                            force[w] = fn_;
-                        }
-                    }
-                    worst
-                })
-                .reduce(
-                    || None,
-                    |p, q| match (p, q) {
-                        (Some(a), Some(b)) => {
-                            Some(if b.0 > a.0 || (b.0 == a.0 && b.1 < a.1) { b } else { a })
-                        }
-                        (a, None) => a,
-                        (None, b) => b,
-                    },
-                )
-        };
+        let worst = wall_contact(
+            &self.walls,
+            self.contact,
+            &st.x,
+            &st.v,
+            &self.mass,
+            t,
+            rates,
+            forces,
+            &mut self.clearance,
+        );
         let t3 = Instant::now();
         self.timers[Stage::Stress as usize] += (t1 - t0).as_secs_f64();
         self.timers[Stage::Assembly as usize] += (t2 - t1).as_secs_f64();
@@ -500,63 +363,6 @@ impl Simulation {
             });
         }
         Ok(())
-    }
-
-    /// Predictor: `y* = y + dt f(y)`, deviator returned to the yield surface.
-    fn predict(&mut self, dt: f64) {
-        let t0 = Instant::now();
-        let (g, hmod) = (self.phys.shear, self.material.hardening_modulus);
-        let (sy0, k1) = (self.material.yield_stress, &self.k1);
-        let (x, v, rho, s, eps) = (&self.x, &self.v, &self.rho, &self.s, &self.eps_p);
-        self.xp
-            .par_iter_mut()
-            .zip(self.vp.par_iter_mut())
-            .zip(self.rhop.par_iter_mut())
-            .zip(self.sp.par_iter_mut())
-            .enumerate()
-            .with_min_len(512)
-            .for_each(|(a, (((xp, vp), rp), sp))| {
-                let k = &k1[a];
-                *xp = [x[a][0] + dt * k.vel[0], x[a][1] + dt * k.vel[1]];
-                *vp = [v[a][0] + dt * k.acc[0], v[a][1] + dt * k.acc[1]];
-                *rp = rho[a] + dt * k.drho;
-                let trial = std::array::from_fn(|i| s[a][i] + dt * k.ds[i]);
-                *sp = radial_return(trial, sy0 + hmod * eps[a], g, hmod).deviator;
-            });
-        self.timers[Stage::Integrate as usize] += t0.elapsed().as_secs_f64();
-    }
-
-    /// Corrector: `y' = y + dt/2 (f(y) + f(y*))`; radial return, plastic strain and work.
-    fn correct(&mut self, dt: f64) {
-        let t0 = Instant::now();
-        let (g, hmod) = (self.phys.shear, self.material.hardening_modulus);
-        let sy0 = self.material.yield_stress;
-        let (k1, k2, mass) = (&self.k1, &self.k2, &self.mass);
-        let h = 0.5 * dt;
-        self.x
-            .par_iter_mut()
-            .zip(self.v.par_iter_mut())
-            .zip(self.rho.par_iter_mut())
-            .zip(self.s.par_iter_mut())
-            .zip(self.eps_p.par_iter_mut())
-            .zip(self.plastic_increment.par_iter_mut())
-            .enumerate()
-            .with_min_len(512)
-            .for_each(|(a, (((((x, v), rho), s), eps), dwp))| {
-                let (p, q) = (&k1[a], &k2[a]);
-                *x = [x[0] + h * (p.vel[0] + q.vel[0]), x[1] + h * (p.vel[1] + q.vel[1])];
-                *v = [v[0] + h * (p.acc[0] + q.acc[0]), v[1] + h * (p.acc[1] + q.acc[1])];
-                *rho += h * (p.drho + q.drho);
-                let trial = std::array::from_fn(|i| s[i] + h * (p.ds[i] + q.ds[i]));
-                // Paper eqs. (1)–(6): Wilkins radial return with linear hardening.
-                let sy = sy0 + hmod * *eps;
-                let ret = radial_return(trial, sy, g, hmod);
-                *s = ret.deviator;
-                *eps += ret.d_eps_p;
-                // Plastic dissipation (m/rho) (sigma_y + H d_eps_p/2) d_eps_p.
-                *dwp = mass[a] / *rho * (sy + 0.5 * hmod * ret.d_eps_p) * ret.d_eps_p;
-            });
-        self.timers[Stage::Stress as usize] += t0.elapsed().as_secs_f64();
     }
 
     /// Simulated time, s.
@@ -576,12 +382,12 @@ impl Simulation {
 
     /// Number of particles.
     pub fn len(&self) -> usize {
-        self.x.len()
+        self.now.x.len()
     }
 
     /// Whether there are no particles.
     pub fn is_empty(&self) -> bool {
-        self.x.is_empty()
+        self.now.x.is_empty()
     }
 
     /// Nominal particle spacing dx, mm.
@@ -601,12 +407,12 @@ impl Simulation {
 
     /// Current positions, mm.
     pub fn positions(&self) -> &[Vec2] {
-        &self.x
+        &self.now.x
     }
 
     /// Current velocities, mm/s.
     pub fn velocities(&self) -> &[Vec2] {
-        &self.v
+        &self.now.v
     }
 
     /// Equivalent plastic strain per particle.
@@ -621,18 +427,18 @@ impl Simulation {
 
     /// Particle volumes (areas) `m/rho`, mm².
     pub fn volume(&self, a: usize) -> f64 {
-        self.mass[a] / self.rho[a]
+        self.mass[a] / self.now.rho[a]
     }
 
     /// Pressure `K (rho/rho0 - 1)` of particle `a`, MPa.
     pub fn pressure(&self, a: usize) -> f64 {
-        self.phys.bulk * (self.rho[a] / self.phys.rho0 - 1.0)
+        self.phys.bulk * (self.now.rho[a] / self.phys.rho0 - 1.0)
     }
 
     /// Cauchy stress `[xx, yy, zz, xy] = S - p I` of particle `a`, MPa.
     pub fn stress(&self, a: usize) -> [f64; 4] {
         let p = self.pressure(a);
-        let s = self.s[a];
+        let s = self.now.s[a];
         [s[0] - p, s[1] - p, s[2] - p, s[3]]
     }
 
@@ -679,103 +485,6 @@ impl Simulation {
             t.add(name, s);
         }
         t
-    }
-}
-
-/// The gather sums of particle `pa` (deviator `sa`) over its neighbours, and its stress rate.
-#[inline(always)]
-fn pair_sums<const WENDLAND: bool>(
-    ph: &Physics,
-    nbrs: &[u32],
-    pa: &Prep,
-    sa: [f64; 4],
-    prep: &[Prep],
-) -> Rate {
-    let (xa, va, ra) = (pa.x, pa.v, pa.rho);
-    let h = ph.kernel.h();
-    let support2 = 4.0 * h * h;
-    let mut drho = 0.0;
-    let mut l = [0.0; 4];
-    let mut acc = [0.0; 2];
-    let mut xs = [0.0; 2];
-    // Gradient-correction matrix M_kj = sum V_b (x_b - x_a)_k grad_j W (Bonet & Lok 1999).
-    let mut mc = [0.0; 4];
-    for &b in nbrs {
-        let pb = &prep[b as usize];
-        let dx = [xa[0] - pb.x[0], xa[1] - pb.x[1]];
-        let r2 = dx[0] * dx[0] + dx[1] * dx[1];
-        if r2 >= support2 {
-            continue;
-        }
-        let r = r2.sqrt();
-        let (w, g) = ph.kernel.eval_in_support::<WENDLAND>(r);
-        let grad = [g * dx[0], g * dx[1]];
-        let dv = [va[0] - pb.v[0], va[1] - pb.v[1]];
-        let mb = pb.m;
-        // Continuity: drho_a/dt = sum m_b v_ab . grad W.
-        drho += mb * (dv[0] * grad[0] + dv[1] * grad[1]);
-        // Velocity gradient L_ij = -sum (m_b/rho_b) v_ab,i grad_j W.
-        let vb = pb.vol;
-        l[0] -= vb * dv[0] * grad[0];
-        l[1] -= vb * dv[0] * grad[1];
-        l[2] -= vb * dv[1] * grad[0];
-        l[3] -= vb * dv[1] * grad[1];
-        mc[0] -= vb * dx[0] * grad[0];
-        mc[1] -= vb * dx[0] * grad[1];
-        mc[2] -= vb * dx[1] * grad[0];
-        mc[3] -= vb * dx[1] * grad[1];
-        // Monaghan viscosity and Gray artificial stress.
-        let vr = dv[0] * dx[0] + dv[1] * dx[1];
-        let pi = viscosity(vr, r2, h, ph.c, 0.5 * (ra + pb.rho), ph.alpha, ph.beta);
-        let (mut txx, mut txy, mut tyx, mut tyy) =
-            (pa.sr[0] + pb.sr[0] - pi, pa.sr[1] + pb.sr[1], pa.sr[2] + pb.sr[2], pa.sr[3] + pb.sr[3] - pi);
-        if ph.eps_as > 0.0 {
-            let q = w * ph.inv_w_dx;
-            let f = match ph.n_as_int {
-                Some(4) => {
-                    let q2 = q * q;
-                    q2 * q2
-                }
-                Some(n) => q.powi(n),
-                None => q.powf(ph.n_as),
-            };
-            txx += f * (pa.ra[0] + pb.ra[0]);
-            tyy += f * (pa.ra[1] + pb.ra[1]);
-            txy += f * (pa.ra[2] + pb.ra[2]);
-            tyx += f * (pa.ra[2] + pb.ra[2]);
-        }
-        // Momentum: dv_a/dt = sum m_b (sigma_a/rho_a² + sigma_b/rho_b² + ...) . grad W.
-        acc[0] += mb * (txx * grad[0] + txy * grad[1]);
-        acc[1] += mb * (tyx * grad[0] + tyy * grad[1]);
-        if ph.xsph > 0.0 {
-            let k = mb / (0.5 * (ra + pb.rho)) * w;
-            xs[0] -= k * dv[0];
-            xs[1] -= k * dv[1];
-        }
-    }
-    let mut minv = IDENTITY;
-    if ph.correct {
-        // Corrected gradient L M^-1: exact for linear velocity fields, also at the surface;
-        // the continuity equation then uses the same divergence, drho/dt = -rho tr(L).
-        let det = mc[0] * mc[3] - mc[1] * mc[2];
-        if det > MIN_CORRECTION_DET {
-            let inv = [mc[3] / det, -mc[1] / det, -mc[2] / det, mc[0] / det];
-            minv = inv;
-            l = [
-                l[0] * inv[0] + l[1] * inv[2],
-                l[0] * inv[1] + l[1] * inv[3],
-                l[2] * inv[0] + l[3] * inv[2],
-                l[2] * inv[1] + l[3] * inv[3],
-            ];
-            drho = -ra * (l[0] + l[3]);
-        }
-    }
-    Rate {
-        acc,
-        vel: [va[0] + ph.xsph * xs[0], va[1] + ph.xsph * xs[1]],
-        drho,
-        ds: stress_rate(l, sa, ph.shear),
-        minv,
     }
 }
 

@@ -460,3 +460,78 @@ fn sph_piston_motion_matches_scene() {
     assert_eq!(point[1], s.piston_start());
     assert_eq!(*motion, s.piston_motion());
 }
+
+/// Total energy (kinetic plus elastic, `sum V (p²/2K + S:S/4G)`) over its initial value,
+/// after every step, and the largest linear momentum (over `M v0`) of a free elastic
+/// block set in a breathing (pure-shear) oscillation, no walls, default numerics, over
+/// `steps` steps of `integrator`.
+fn free_oscillation(integrator: ecap_scene::Integrator, steps: usize) -> (Vec<f64>, f64) {
+    let m = copper(0.0);
+    let (size, dx, v0) = (4.0, 0.2, 1000.0);
+    let mut s = settings(dx);
+    s.integrator = integrator;
+    let setup = Setup {
+        material: m,
+        settings: s,
+        body: Body::rectangle([0.0, 0.0], size, size, dx).particles(),
+        walls: vec![],
+    };
+    let mut sim = Simulation::new(setup).unwrap();
+    let c = 0.5 * size;
+    // Isochoric, irrotational: v = v0 (x - c, -(y - c)) / (L/2).
+    sim.set_velocity(|x| [v0 * (x[0] - c) / c, -v0 * (x[1] - c) / c]);
+    let (k_mod, g) = (m.bulk_modulus(), m.shear_modulus());
+    let energy = |sim: &Simulation| {
+        let elastic: f64 = (0..sim.len())
+            .map(|a| {
+                let (p, st) = (sim.pressure(a), sim.stress(a));
+                let dev = [st[0] + p, st[1] + p, st[2] + p, st[3]];
+                let ss = dev[0] * dev[0] + dev[1] * dev[1] + dev[2] * dev[2] + 2.0 * dev[3] * dev[3];
+                sim.volume(a) * (p * p / (2.0 * k_mod) + ss / (4.0 * g))
+            })
+            .sum();
+        sim.kinetic_energy() + elastic
+    };
+    let e0 = energy(&sim);
+    let p_scale = sim.masses().iter().sum::<f64>() * v0;
+    let mut history = Vec::with_capacity(steps);
+    let mut dp = 0.0f64;
+    for _ in 0..steps {
+        sim.step(f64::INFINITY).unwrap();
+        history.push(energy(&sim) / e0);
+        let mut p = [0.0; 2];
+        for (mi, vi) in sim.masses().iter().zip(sim.velocities()) {
+            p[0] += mi * vi[0];
+            p[1] += mi * vi[1];
+        }
+        dp = dp.max(p[0].hypot(p[1]) / p_scale);
+    }
+    assert!(sim.plastic_strain().iter().all(|&e| e == 0.0), "the oscillation must stay elastic");
+    (history, dp)
+}
+
+/// Issue 13: the kick–drift–kick integrator (one rate evaluation per step) follows the
+/// predictor–corrector's energy history of a viscously damped free elastic oscillation
+/// (about 8 periods, 900 steps; the viscosity takes 80 % of the energy) to 0.5 % of the
+/// initial energy at every step (both are second order in dt), creates no more energy
+/// than it (the early peak is the SPH sums' departure from the continuum elastic energy),
+/// and conserves linear momentum to round-off (the pair forces are antisymmetric).
+#[test]
+fn issue13_kick_drift_kick_matches_predictor_corrector_energy() {
+    use ecap_scene::Integrator;
+    let steps = 900;
+    let (kdk, dp) = free_oscillation(Integrator::KickDriftKick, steps);
+    let (pc, _) = free_oscillation(Integrator::PredictorCorrector, steps);
+    let worst = kdk.iter().zip(&pc).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    let peak = kdk.iter().cloned().fold(0.0, f64::max);
+    let peak_pc = pc.iter().cloned().fold(0.0, f64::max);
+    eprintln!(
+        "energy after {steps} steps: kick-drift-kick {:.4}, predictor-corrector {:.4} of E0; largest gap {worst:.2e}, peaks {peak:.5}, {peak_pc:.5}, momentum {dp:.1e}",
+        kdk[steps - 1],
+        pc[steps - 1]
+    );
+    assert!(kdk[steps - 1] < 0.5, "the viscosity must take a good part of the energy");
+    assert!(worst < 5e-3, "energy histories differ by {worst:.2e} of E0");
+    assert!(peak <= peak_pc + 1e-3, "kick-drift-kick creates energy: peak {peak:.5} vs {peak_pc:.5} E0");
+    assert!(dp < 1e-12, "kick-drift-kick momentum drift {dp:.1e}");
+}

@@ -1,0 +1,217 @@
+//! The rates of one stage (SPEC §2): per particle the equation of state and the
+//! gradient-corrected stress terms, then the neighbour pair pass.
+//!
+//! Per particle a, summed over neighbours b in gather form (no write races):
+//! - velocity gradient: `L_a = -sum_b (m_b/rho_b) (v_a - v_b) (x) grad_a W_ab`, corrected
+//!   (Bonet & Lok 1999, setting `gradient_correction`) as `L_a M_a^-1` with
+//!   `M_a = sum_b (m_b/rho_b) (x_b - x_a) (x) grad_a W_ab`, exact for linear velocity fields
+//!   also at free and contact surfaces;
+//! - continuity: `drho_a/dt = -rho_a tr(L_a)` (corrected), or the plain
+//!   `sum_b m_b (v_a - v_b) . grad_a W_ab`;
+//! - momentum: `dv_a/dt = sum_b m_b (sigma_a M_a^-1/rho_a² + sigma_b M_b^-1/rho_b² +
+//!   (R_a + R_b) f_ab^n - Pi_ab I) . grad_a W_ab + F_contact/m_a`, `sigma = S - p I`
+//!   (antisymmetric in a, b: momentum is conserved; `M^-1` from the previous evaluation,
+//!   so the sums need one neighbour pass);
+//! - equation of state `p = K (rho/rho0 - 1)`; Jaumann stress rate ([`crate::jaumann`]);
+//! - XSPH (optional): `dx_a/dt = v_a + eps sum_b (m_b/rho_ab) (v_b - v_a) W_ab`.
+
+use crate::cell_list::NeighbourList;
+use crate::gray2001_artificial_stress::artificial_stress;
+use crate::jaumann::stress_rate;
+use crate::kernel::SmoothingKernel;
+use crate::monaghan1992_viscosity::viscosity;
+use crate::state::State;
+use ecap_scene::Vec2;
+use rayon::prelude::*;
+
+/// Per-particle rates of one stage.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Rate {
+    /// Acceleration, mm/s².
+    pub acc: [f64; 2],
+    /// Position rate (velocity, XSPH-corrected), mm/s.
+    pub vel: [f64; 2],
+    /// Density rate, t/mm³/s.
+    pub drho: f64,
+    /// Deviatoric stress rate `[xx, yy, zz, xy]`, MPa/s.
+    pub ds: [f64; 4],
+    /// Inverse of the gradient-correction matrix, row-major (identity when uncorrected).
+    pub minv: [f64; 4],
+}
+
+/// What the pair sums read of a particle, packed in one record (two cache lines) and
+/// refreshed before every stage.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Prep {
+    /// Position, mm.
+    x: Vec2,
+    /// Velocity, mm/s.
+    v: Vec2,
+    /// Density, t/mm³.
+    rho: f64,
+    /// Mass, t/mm.
+    m: f64,
+    /// `m/rho`, mm².
+    vol: f64,
+    /// `(sigma/rho²) M^-1` (the gradient-corrected stress term), row-major `[xx, xy, yx, yy]`.
+    sr: [f64; 4],
+    /// Artificial stress `[xx, yy, xy]`.
+    ra: [f64; 3],
+}
+
+/// Constants of the pair sums.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Physics {
+    pub kernel: SmoothingKernel,
+    pub bulk: f64,
+    pub shear: f64,
+    pub rho0: f64,
+    pub c: f64,
+    pub alpha: f64,
+    pub beta: f64,
+    pub eps_as: f64,
+    pub n_as: f64,
+    pub n_as_int: Option<i32>,
+    pub inv_w_dx: f64,
+    pub xsph: f64,
+    pub correct: bool,
+}
+
+/// Smallest determinant of the correction matrix (1 for a full neighbourhood) at which the
+/// gradient is corrected; below it (a nearly isolated particle) the plain sum is used.
+const MIN_CORRECTION_DET: f64 = 0.05;
+
+/// The identity matrix, row-major.
+pub(crate) const IDENTITY: [f64; 4] = [1.0, 0.0, 0.0, 1.0];
+
+/// Pressure `p = K (rho/rho0 - 1)`, `sigma M^-1/rho²` (with the correction matrix `minv_of`
+/// of the latest evaluation) and the artificial stress of every particle of `st`.
+pub(crate) fn prepare(ph: &Physics, st: &State, mass: &[f64], minv_of: &[Rate], prep: &mut [Prep]) {
+    let (x, v, rho, s) = (&st.x, &st.v, &st.rho, &st.s);
+    prep.par_iter_mut().zip(minv_of.par_iter()).enumerate().with_min_len(512).for_each(|(a, (pr, old))| {
+        let r = rho[a];
+        // Equation of state p = K (rho/rho0 - 1).
+        let p = ph.bulk * (r / ph.rho0 - 1.0);
+        let sig = [s[a][0] - p, s[a][1] - p, s[a][3]];
+        let inv_r2 = 1.0 / (r * r);
+        let [xx, yy, xy] = [sig[0] * inv_r2, sig[1] * inv_r2, sig[2] * inv_r2];
+        let m = if ph.correct { old.minv } else { IDENTITY };
+        *pr = Prep {
+            x: x[a],
+            v: v[a],
+            rho: r,
+            m: mass[a],
+            vol: mass[a] / r,
+            sr: [xx * m[0] + xy * m[2], xx * m[1] + xy * m[3], xy * m[0] + yy * m[2], xy * m[1] + yy * m[3]],
+            ra: if ph.eps_as > 0.0 { artificial_stress(sig, r, ph.eps_as) } else { [0.0; 3] },
+        };
+    });
+}
+
+/// The pair sums of every particle over its neighbours in `nl`, with deviators `s`.
+pub(crate) fn pair_pass(ph: &Physics, nl: &NeighbourList, prep: &[Prep], s: &[[f64; 4]], rates: &mut [Rate]) {
+    rates.par_iter_mut().enumerate().with_min_len(256).for_each(|(a, out)| {
+        *out = if ph.kernel.is_wendland() {
+            pair_sums::<true>(ph, nl.of(a), &prep[a], s[a], prep)
+        } else {
+            pair_sums::<false>(ph, nl.of(a), &prep[a], s[a], prep)
+        };
+    });
+}
+
+/// The gather sums of particle `pa` (deviator `sa`) over its neighbours, and its stress rate.
+#[inline(always)]
+fn pair_sums<const WENDLAND: bool>(
+    ph: &Physics,
+    nbrs: &[u32],
+    pa: &Prep,
+    sa: [f64; 4],
+    prep: &[Prep],
+) -> Rate {
+    let (xa, va, ra) = (pa.x, pa.v, pa.rho);
+    let h = ph.kernel.h();
+    let support2 = 4.0 * h * h;
+    let mut drho = 0.0;
+    let mut l = [0.0; 4];
+    let mut acc = [0.0; 2];
+    let mut xs = [0.0; 2];
+    // Gradient-correction matrix M_kj = sum V_b (x_b - x_a)_k grad_j W (Bonet & Lok 1999).
+    let mut mc = [0.0; 4];
+    for &b in nbrs {
+        let pb = &prep[b as usize];
+        let dx = [xa[0] - pb.x[0], xa[1] - pb.x[1]];
+        let r2 = dx[0] * dx[0] + dx[1] * dx[1];
+        if r2 >= support2 {
+            continue;
+        }
+        let r = r2.sqrt();
+        let (w, g) = ph.kernel.eval_in_support::<WENDLAND>(r);
+        let grad = [g * dx[0], g * dx[1]];
+        let dv = [va[0] - pb.v[0], va[1] - pb.v[1]];
+        let mb = pb.m;
+        // Continuity: drho_a/dt = sum m_b v_ab . grad W.
+        drho += mb * (dv[0] * grad[0] + dv[1] * grad[1]);
+        // Velocity gradient L_ij = -sum (m_b/rho_b) v_ab,i grad_j W.
+        let vb = pb.vol;
+        l[0] -= vb * dv[0] * grad[0];
+        l[1] -= vb * dv[0] * grad[1];
+        l[2] -= vb * dv[1] * grad[0];
+        l[3] -= vb * dv[1] * grad[1];
+        mc[0] -= vb * dx[0] * grad[0];
+        mc[1] -= vb * dx[0] * grad[1];
+        mc[2] -= vb * dx[1] * grad[0];
+        mc[3] -= vb * dx[1] * grad[1];
+        // Monaghan viscosity and Gray artificial stress.
+        let vr = dv[0] * dx[0] + dv[1] * dx[1];
+        let pi = viscosity(vr, r2, h, ph.c, 0.5 * (ra + pb.rho), ph.alpha, ph.beta);
+        let (mut txx, mut txy, mut tyx, mut tyy) =
+            (pa.sr[0] + pb.sr[0] - pi, pa.sr[1] + pb.sr[1], pa.sr[2] + pb.sr[2], pa.sr[3] + pb.sr[3] - pi);
+        if ph.eps_as > 0.0 {
+            let q = w * ph.inv_w_dx;
+            let f = match ph.n_as_int {
+                Some(4) => {
+                    let q2 = q * q;
+                    q2 * q2
+                }
+                Some(n) => q.powi(n),
+                None => q.powf(ph.n_as),
+            };
+            txx += f * (pa.ra[0] + pb.ra[0]);
+            tyy += f * (pa.ra[1] + pb.ra[1]);
+            txy += f * (pa.ra[2] + pb.ra[2]);
+            tyx += f * (pa.ra[2] + pb.ra[2]);
+        }
+        // Momentum: dv_a/dt = sum m_b (sigma_a/rho_a² + sigma_b/rho_b² + ...) . grad W.
+        acc[0] += mb * (txx * grad[0] + txy * grad[1]);
+        acc[1] += mb * (tyx * grad[0] + tyy * grad[1]);
+        if ph.xsph > 0.0 {
+            let k = mb / (0.5 * (ra + pb.rho)) * w;
+            xs[0] -= k * dv[0];
+            xs[1] -= k * dv[1];
+        }
+    }
+    let mut minv = IDENTITY;
+    if ph.correct {
+        // Corrected gradient L M^-1: exact for linear velocity fields, also at the surface;
+        // the continuity equation then uses the same divergence, drho/dt = -rho tr(L).
+        let det = mc[0] * mc[3] - mc[1] * mc[2];
+        if det > MIN_CORRECTION_DET {
+            let inv = [mc[3] / det, -mc[1] / det, -mc[2] / det, mc[0] / det];
+            minv = inv;
+            l = [
+                l[0] * inv[0] + l[1] * inv[2],
+                l[0] * inv[1] + l[1] * inv[3],
+                l[2] * inv[0] + l[3] * inv[2],
+                l[2] * inv[1] + l[3] * inv[3],
+            ];
+            drho = -ra * (l[0] + l[3]);
+        }
+    }
+    Rate {
+        acc,
+        vel: [va[0] + ph.xsph * xs[0], va[1] + ph.xsph * xs[1]],
+        drho,
+        ds: stress_rate(l, sa, ph.shear),
+        minv,
+    }
+}
