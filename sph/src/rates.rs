@@ -1,7 +1,7 @@
 //! The rates of one stage (SPEC §2): per particle the equation of state and the
 //! gradient-corrected stress terms, then the neighbour pair pass.
 //!
-//! Per particle a, summed over neighbours b in gather form (no write races):
+//! Per particle a, summed over neighbours b (each pair evaluated once, see [`pair_pass`]):
 //! - velocity gradient: `L_a = -sum_b (m_b/rho_b) (v_a - v_b) (x) grad_a W_ab`, corrected
 //!   (Bonet & Lok 1999, setting `gradient_correction`) as `L_a M_a^-1` with
 //!   `M_a = sum_b (m_b/rho_b) (x_b - x_a) (x) grad_a W_ab`, exact for linear velocity fields
@@ -108,37 +108,124 @@ pub(crate) fn prepare(ph: &Physics, st: &State, mass: &[f64], minv_of: &[Rate], 
     });
 }
 
-/// The pair sums of every particle over its neighbours in `nl`, with deviators `s`.
-pub(crate) fn pair_pass(ph: &Physics, nl: &NeighbourList, prep: &[Prep], s: &[[f64; 4]], rates: &mut [Rate]) {
-    rates.par_iter_mut().enumerate().with_min_len(256).for_each(|(a, out)| {
-        *out = if ph.kernel.is_wendland() {
-            pair_sums::<true>(ph, nl.of(a), &prep[a], s[a], prep)
-        } else {
-            pair_sums::<false>(ph, nl.of(a), &prep[a], s[a], prep)
-        };
+/// Particles per block of the symmetric pair pass: fixed, so the order of every sum, and
+/// the result, does not depend on the thread count.
+const BLOCK: usize = 256;
+
+/// The pair sums of one particle before the gradient correction.
+#[derive(Clone, Copy, Debug, Default)]
+struct Sums {
+    /// `sum m_b T_ab . grad_a W_ab`, mm/s².
+    acc: [f64; 2],
+    /// `sum m_b v_ab . grad_a W_ab`, t/mm³/s.
+    drho: f64,
+    /// Uncorrected velocity gradient, row-major, 1/s.
+    l: [f64; 4],
+    /// Correction matrix `M`, row-major.
+    mc: [f64; 4],
+    /// XSPH sum `sum (m_b/rho_ab) (v_b - v_a) W_ab`, mm/s.
+    xs: [f64; 2],
+}
+
+impl std::ops::AddAssign for Sums {
+    fn add_assign(&mut self, o: Sums) {
+        for i in 0..2 {
+            self.acc[i] += o.acc[i];
+            self.xs[i] += o.xs[i];
+        }
+        self.drho += o.drho;
+        for i in 0..4 {
+            self.l[i] += o.l[i];
+            self.mc[i] += o.mc[i];
+        }
+    }
+}
+
+/// One block's share of the symmetric pass: the sums its pairs `(a, b)`, `a` in the
+/// block and `b > a`, add to the particles `lo..hi`.
+#[derive(Debug, Default)]
+struct Block {
+    lo: usize,
+    hi: usize,
+    sums: Vec<Sums>,
+}
+
+/// Work buffers of the symmetric pair pass, kept between evaluations.
+#[derive(Debug, Default)]
+pub(crate) struct PairBuffers {
+    blocks: Vec<Block>,
+    /// Per block j, the first block whose range reaches into block j.
+    first: Vec<usize>,
+}
+
+/// The rates of every particle from its pair sums over the neighbours in `nl`, with
+/// deviators `s`. Each pair is evaluated once and added to both particles (the terms are
+/// symmetric or antisymmetric in a, b): blocks of `BLOCK` particles sum their pairs with
+/// `b > a` into private buffers in parallel, and every particle then adds the buffers that
+/// reach it in block order (a fixed-order reduction).
+pub(crate) fn pair_pass(
+    ph: &Physics,
+    nl: &NeighbourList,
+    prep: &[Prep],
+    s: &[[f64; 4]],
+    rates: &mut [Rate],
+    buf: &mut PairBuffers,
+) {
+    let n = prep.len();
+    let nb = n.div_ceil(BLOCK);
+    buf.blocks.resize_with(nb, Block::default);
+    buf.blocks.par_iter_mut().enumerate().for_each(|(k, blk)| {
+        let (lo, end) = (k * BLOCK, ((k + 1) * BLOCK).min(n));
+        let hi = (lo..end).flat_map(|a| nl.of(a).iter().map(|&b| b as usize + 1)).fold(end, usize::max);
+        blk.lo = lo;
+        blk.hi = hi;
+        blk.sums.clear();
+        blk.sums.resize(hi - lo, Sums::default());
+        for a in lo..end {
+            if ph.kernel.is_wendland() {
+                half_pair_sums::<true>(ph, a, nl.of(a), prep, &mut blk.sums, lo);
+            } else {
+                half_pair_sums::<false>(ph, a, nl.of(a), prep, &mut blk.sums, lo);
+            }
+        }
+    });
+    buf.first.clear();
+    buf.first.extend((0..nb).map(|j| (0..=j).find(|&k| buf.blocks[k].hi > j * BLOCK).unwrap_or(j)));
+    let (blocks, first) = (&buf.blocks, &buf.first);
+    rates.par_iter_mut().enumerate().with_min_len(256).for_each(|(i, out)| {
+        let j = i / BLOCK;
+        let mut sum = Sums::default();
+        for blk in &blocks[first[j]..=j] {
+            if i < blk.hi {
+                sum += blk.sums[i - blk.lo];
+            }
+        }
+        *out = finish(ph, &prep[i], s[i], sum);
     });
 }
 
-/// The gather sums of particle `pa` (deviator `sa`) over its neighbours, and its stress rate.
+/// Adds the pairs `(a, b)`, `b > a`, of particle `a` to both particles' sums in `sums`
+/// (indexed from particle `lo`), with `grad_b W_ba = -grad_a W_ab`.
 #[inline(always)]
-fn pair_sums<const WENDLAND: bool>(
+fn half_pair_sums<const WENDLAND: bool>(
     ph: &Physics,
+    a: usize,
     nbrs: &[u32],
-    pa: &Prep,
-    sa: [f64; 4],
     prep: &[Prep],
-) -> Rate {
-    let (xa, va, ra) = (pa.x, pa.v, pa.rho);
+    sums: &mut [Sums],
+    lo: usize,
+) {
+    let pa = &prep[a];
+    let (xa, va, ra, ma, vola) = (pa.x, pa.v, pa.rho, pa.m, pa.vol);
     let h = ph.kernel.h();
     let support2 = 4.0 * h * h;
-    let mut drho = 0.0;
-    let mut l = [0.0; 4];
-    let mut acc = [0.0; 2];
-    let mut xs = [0.0; 2];
-    // Gradient-correction matrix M_kj = sum V_b (x_b - x_a)_k grad_j W (Bonet & Lok 1999).
-    let mut mc = [0.0; 4];
+    let mut own = Sums::default();
     for &b in nbrs {
-        let pb = &prep[b as usize];
+        let b = b as usize;
+        if b < a {
+            continue;
+        }
+        let pb = &prep[b];
         let dx = [xa[0] - pb.x[0], xa[1] - pb.x[1]];
         let r2 = dx[0] * dx[0] + dx[1] * dx[1];
         if r2 >= support2 {
@@ -148,19 +235,13 @@ fn pair_sums<const WENDLAND: bool>(
         let (w, g) = ph.kernel.eval_in_support::<WENDLAND>(r);
         let grad = [g * dx[0], g * dx[1]];
         let dv = [va[0] - pb.v[0], va[1] - pb.v[1]];
-        let mb = pb.m;
-        // Continuity: drho_a/dt = sum m_b v_ab . grad W.
-        drho += mb * (dv[0] * grad[0] + dv[1] * grad[1]);
-        // Velocity gradient L_ij = -sum (m_b/rho_b) v_ab,i grad_j W.
-        let vb = pb.vol;
-        l[0] -= vb * dv[0] * grad[0];
-        l[1] -= vb * dv[0] * grad[1];
-        l[2] -= vb * dv[1] * grad[0];
-        l[3] -= vb * dv[1] * grad[1];
-        mc[0] -= vb * dx[0] * grad[0];
-        mc[1] -= vb * dx[0] * grad[1];
-        mc[2] -= vb * dx[1] * grad[0];
-        mc[3] -= vb * dx[1] * grad[1];
+        let (mb, volb) = (pb.m, pb.vol);
+        // Continuity: drho_a/dt = sum m_b v_ab . grad W (the same sign for b).
+        let dvg = dv[0] * grad[0] + dv[1] * grad[1];
+        // Velocity gradient L_ij = -sum (m_b/rho_b) v_ab,i grad_j W, and M likewise
+        // (both products change sign twice for b).
+        let d = [dv[0] * grad[0], dv[0] * grad[1], dv[1] * grad[0], dv[1] * grad[1]];
+        let x = [dx[0] * grad[0], dx[0] * grad[1], dx[1] * grad[0], dx[1] * grad[1]];
         // Monaghan viscosity and Gray artificial stress.
         let vr = dv[0] * dx[0] + dv[1] * dx[1];
         let pi = viscosity(vr, r2, h, ph.c, 0.5 * (ra + pb.rho), ph.alpha, ph.beta);
@@ -181,15 +262,38 @@ fn pair_sums<const WENDLAND: bool>(
             txy += f * (pa.ra[2] + pb.ra[2]);
             tyx += f * (pa.ra[2] + pb.ra[2]);
         }
-        // Momentum: dv_a/dt = sum m_b (sigma_a/rho_a² + sigma_b/rho_b² + ...) . grad W.
-        acc[0] += mb * (txx * grad[0] + txy * grad[1]);
-        acc[1] += mb * (tyx * grad[0] + tyy * grad[1]);
+        // Momentum: dv_a/dt = sum m_b (sigma_a/rho_a² + sigma_b/rho_b² + ...) . grad W,
+        // antisymmetric: b gets -m_a times the same product.
+        let tg = [txx * grad[0] + txy * grad[1], tyx * grad[0] + tyy * grad[1]];
+        let ob = &mut sums[b - lo];
+        own.drho += mb * dvg;
+        ob.drho += ma * dvg;
+        for i in 0..4 {
+            own.l[i] -= volb * d[i];
+            ob.l[i] -= vola * d[i];
+            own.mc[i] -= volb * x[i];
+            ob.mc[i] -= vola * x[i];
+        }
+        for i in 0..2 {
+            own.acc[i] += mb * tg[i];
+            ob.acc[i] -= ma * tg[i];
+        }
         if ph.xsph > 0.0 {
-            let k = mb / (0.5 * (ra + pb.rho)) * w;
-            xs[0] -= k * dv[0];
-            xs[1] -= k * dv[1];
+            let k = w / (0.5 * (ra + pb.rho));
+            for i in 0..2 {
+                own.xs[i] -= mb * k * dv[i];
+                ob.xs[i] += ma * k * dv[i];
+            }
         }
     }
+    sums[a - lo] += own;
+}
+
+/// The rates of particle `pa` (deviator `sa`) from its pair sums: the corrected velocity
+/// gradient and divergence, the XSPH velocity and the Jaumann stress rate.
+#[inline(always)]
+fn finish(ph: &Physics, pa: &Prep, sa: [f64; 4], sum: Sums) -> Rate {
+    let Sums { acc, mut drho, mut l, mc, xs } = sum;
     let mut minv = IDENTITY;
     if ph.correct {
         // Corrected gradient L M^-1: exact for linear velocity fields, also at the surface;
@@ -204,12 +308,12 @@ fn pair_sums<const WENDLAND: bool>(
                 l[2] * inv[0] + l[3] * inv[2],
                 l[2] * inv[1] + l[3] * inv[3],
             ];
-            drho = -ra * (l[0] + l[3]);
+            drho = -pa.rho * (l[0] + l[3]);
         }
     }
     Rate {
         acc,
-        vel: [va[0] + ph.xsph * xs[0], va[1] + ph.xsph * xs[1]],
+        vel: [pa.v[0] + ph.xsph * xs[0], pa.v[1] + ph.xsph * xs[1]],
         drho,
         ds: stress_rate(l, sa, ph.shear),
         minv,

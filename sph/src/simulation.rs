@@ -9,7 +9,7 @@ use crate::cell_list::NeighbourList;
 use crate::contact::{Clearance, wall_contact};
 use crate::integrator;
 use crate::kernel::SmoothingKernel;
-use crate::rates::{IDENTITY, Physics, Rate, pair_pass, prepare};
+use crate::rates::{IDENTITY, PairBuffers, Physics, Rate, pair_pass, prepare};
 use crate::state::State;
 use crate::walls::{CONTACT_DAMPING_RATIO, ContactLaw, Wall};
 use ecap_scene::vec2::norm;
@@ -78,6 +78,7 @@ pub struct Simulation {
     /// the velocities were set from outside).
     k1_current: bool,
     prep: Vec<crate::rates::Prep>,
+    pair_buffers: PairBuffers,
     wall_force1: Vec<f64>,
     wall_force2: Vec<f64>,
     clearance: Vec<Clearance>,
@@ -161,6 +162,7 @@ impl Simulation {
             k2: vec![Rate::default(); n],
             k1_current: false,
             prep: vec![Default::default(); n],
+            pair_buffers: PairBuffers::default(),
             wall_force1: vec![0.0; n * nw],
             wall_force2: vec![0.0; n * nw],
             clearance: vec![Clearance::UNKNOWN; n * nw],
@@ -334,7 +336,7 @@ impl Simulation {
         prepare(&self.phys, st, &self.mass, minv_of, &mut self.prep);
         let t1 = Instant::now();
         let rates = if predicted { &mut self.k2 } else { &mut self.k1 };
-        pair_pass(&self.phys, &self.neighbours, &self.prep, &st.s, rates);
+        pair_pass(&self.phys, &self.neighbours, &self.prep, &st.s, rates, &mut self.pair_buffers);
         let t2 = Instant::now();
         let forces = if predicted { &mut self.wall_force2 } else { &mut self.wall_force1 };
         let worst = wall_contact(
