@@ -207,6 +207,7 @@ pub(crate) fn pair_pass(
 /// Adds the pairs `(a, b)`, `b > a`, of particle `a` to both particles' sums in `sums`
 /// (indexed from particle `lo`), with `grad_b W_ba = -grad_a W_ab`.
 #[inline(always)]
+#[allow(clippy::needless_range_loop)] // components of a and b side by side
 fn half_pair_sums<const WENDLAND: bool>(
     ph: &Physics,
     a: usize,
