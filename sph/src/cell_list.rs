@@ -1,15 +1,16 @@
-//! Cell-list neighbour search (counting sort by cell) into a fixed-stride neighbour list.
+//! Cell-list neighbour search (counting sort by cell) into a fixed-stride half neighbour
+//! list: each pair once, under its lower index (the symmetric pair pass adds it to both).
 //!
 //! Particles are binned into square cells of side `radius` (support 2h plus a skin);
 //! a counting sort orders them by cell (stable in particle index, so the neighbour order
 //! never depends on the thread count). Each particle then gathers, in parallel, the
-//! particles of the 3 x 3 surrounding cells closer than `radius`. Every buffer is
+//! particles of higher index in the 3 x 3 surrounding cells closer than `radius`. Every buffer is
 //! allocated once; a rebuild allocates only if the particle cloud spreads over more
 //! cells than ever before.
 
 use rayon::prelude::*;
 
-/// Neighbours of every particle within `radius`, `stride` slots per particle.
+/// Neighbours of higher index of every particle within `radius`, `stride` slots per particle.
 #[derive(Debug)]
 pub struct NeighbourList {
     radius: f64,
@@ -25,7 +26,7 @@ pub struct NeighbourList {
     built_at: Vec<[f64; 2]>,
 }
 
-/// The list ran out of slots: some particle has more than `stride` neighbours.
+/// The list ran out of slots: some particle has more than `stride` neighbours above it.
 #[derive(Debug, Clone, Copy)]
 pub struct Overflow {
     /// The particle.
@@ -54,7 +55,7 @@ impl NeighbourList {
         self.stride
     }
 
-    /// The neighbours of particle `a`.
+    /// The neighbours of particle `a` with an index above `a`.
     #[inline(always)]
     pub fn of(&self, a: usize) -> &[u32] {
         let s = a * self.stride;
@@ -132,7 +133,7 @@ impl NeighbourList {
                         for &b in &sorted[cell_start[cj] as usize..cell_start[cj + 1] as usize] {
                             let pb = x[b as usize];
                             let d2 = (pa[0] - pb[0]).powi(2) + (pa[1] - pb[1]).powi(2);
-                            if d2 < r2 && b as usize != a {
+                            if d2 < r2 && b as usize > a {
                                 if k < stride {
                                     slots[k] = b;
                                     k += 1;
@@ -158,7 +159,7 @@ impl NeighbourList {
 mod tests {
     use super::*;
 
-    /// The cell list finds exactly the pairs a brute-force search finds.
+    /// The cell list finds exactly the pairs `b > a` a brute-force search finds.
     #[test]
     fn matches_brute_force() {
         let mut x = Vec::new();
@@ -179,7 +180,7 @@ mod tests {
             let want: Vec<u32> = (0..x.len() as u32)
                 .filter(|&b| {
                     let b = b as usize;
-                    b != a && (x[a][0] - x[b][0]).powi(2) + (x[a][1] - x[b][1]).powi(2) < radius * radius
+                    b > a && (x[a][0] - x[b][0]).powi(2) + (x[a][1] - x[b][1]).powi(2) < radius * radius
                 })
                 .collect();
             assert_eq!(got, want, "particle {a}");

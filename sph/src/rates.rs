@@ -223,9 +223,6 @@ fn half_pair_sums<const WENDLAND: bool>(
     let mut own = Sums::default();
     for &b in nbrs {
         let b = b as usize;
-        if b < a {
-            continue;
-        }
         let pb = &prep[b];
         let dx = [xa[0] - pb.x[0], xa[1] - pb.x[1]];
         let r2 = dx[0] * dx[0] + dx[1] * dx[1];

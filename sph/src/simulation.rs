@@ -318,7 +318,7 @@ impl Simulation {
         self.rebuilds += 1;
         self.neighbours.rebuild(&self.now.x).map_err(|o| Failure {
             reason: format!(
-                "particle {} has {} neighbours, more than the {} slots (particles clumped)",
+                "particle {} has {} neighbours of higher index, more than the {} slots (particles clumped)",
                 o.particle,
                 o.neighbours,
                 self.neighbours.stride()
