@@ -14,6 +14,7 @@ use crate::state::State;
 use crate::walls::{CONTACT_DAMPING_RATIO, ContactLaw, Wall};
 use ecap_scene::vec2::norm;
 use ecap_scene::{Integrator, Material, SphSettings, StageTimers, Vec2};
+use rayon::prelude::*;
 use std::time::Instant;
 
 /// Everything a simulation starts from.
@@ -53,6 +54,9 @@ const STAGE_NAMES: [&str; 5] = [
     ecap_scene::timers::stage::CONTACT,
     ecap_scene::timers::stage::INTEGRATE,
 ];
+
+/// Particles per partial sum of the per-step totals (kinetic energy, plastic work).
+const TOTALS_CHUNK: usize = 1024;
 
 /// The particle system, its walls and its clock.
 pub struct Simulation {
@@ -276,16 +280,32 @@ impl Simulation {
         }
         self.t += dt;
         self.steps += 1;
-        let mut kinetic = 0.0;
-        let mut v_max: f64 = 0.0;
-        let mut finite = true;
-        for a in 0..self.now.x.len() {
-            let (v, x) = (self.now.v[a], self.now.x[a]);
-            let v2 = v[0] * v[0] + v[1] * v[1];
-            kinetic += 0.5 * self.mass[a] * v2;
+        // Per-step totals in fixed chunks, added in chunk order (thread-count independent).
+        let st = &self.now;
+        let parts: Vec<(f64, f64, f64, bool)> =
+            st.v.par_chunks(TOTALS_CHUNK)
+                .zip(st.x.par_chunks(TOTALS_CHUNK))
+                .zip(st.rho.par_chunks(TOTALS_CHUNK))
+                .zip(self.mass.par_chunks(TOTALS_CHUNK))
+                .zip(self.plastic_increment.par_chunks(TOTALS_CHUNK))
+                .map(|((((v, x), rho), m), dwp)| {
+                    let (mut kinetic, mut v2max, mut wp, mut finite) = (0.0, 0.0f64, 0.0, true);
+                    for a in 0..v.len() {
+                        let v2 = v[a][0] * v[a][0] + v[a][1] * v[a][1];
+                        kinetic += 0.5 * m[a] * v2;
+                        v2max = v2max.max(v2);
+                        wp += dwp[a];
+                        finite &= x[a][0].is_finite() && x[a][1].is_finite() && rho[a].is_finite();
+                    }
+                    (kinetic, v2max, wp, finite)
+                })
+                .collect();
+        let (mut kinetic, mut v_max, mut finite) = (0.0, 0.0f64, true);
+        for (k, v2, wp, f) in parts {
+            kinetic += k;
             v_max = v_max.max(v2);
-            finite &= x[0].is_finite() && x[1].is_finite() && self.now.rho[a].is_finite();
-            self.plastic_work += self.plastic_increment[a];
+            self.plastic_work += wp;
+            finite &= f;
         }
         self.kinetic = kinetic;
         self.v_max = v_max.sqrt();
