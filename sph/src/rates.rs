@@ -317,3 +317,87 @@ fn finish(ph: &Physics, pa: &Prep, sa: [f64; 4], sum: Sums) -> Rate {
         minv,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ecap_scene::Kernel;
+
+    /// The symmetric pass, over several blocks, reproduces a linear velocity field
+    /// `v = G x` exactly (the corrected gradient is exact for it): every particle with an
+    /// invertible correction matrix gets `drho/dt = -rho tr(G)` and, stress free,
+    /// `dS/dt = 2 mu dev(sym G)`, and the pass conserves momentum (sum m a = 0, with the
+    /// pressure of jittered densities and the viscosity of the approaching pairs).
+    #[test]
+    fn symmetric_pass_is_exact_for_linear_velocity() {
+        let (dx, nx, ny) = (0.1, 30, 40);
+        let h = 1.3 * dx;
+        let kernel = SmoothingKernel::new(Kernel::WendlandC2, h);
+        let ph = Physics {
+            kernel,
+            bulk: 150_000.0,
+            shear: 46_000.0,
+            rho0: 8.96e-9,
+            c: 4.5e6,
+            alpha: 1.0,
+            beta: 1.0,
+            eps_as: 0.3,
+            n_as: 4.0,
+            n_as_int: Some(4),
+            inv_w_dx: 1.0 / kernel.value(dx),
+            xsph: 0.0,
+            correct: true,
+        };
+        let g = [0.3, -1.1, 0.7, -0.5];
+        let mut s = 7u64;
+        let mut jitter = || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((s >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 0.2 * dx
+        };
+        let x: Vec<Vec2> = (0..nx * ny)
+            .map(|k| [(k % nx) as f64 * dx + jitter(), (k / nx) as f64 * dx + jitter()])
+            .collect();
+        let n = x.len();
+        assert!(n > 4 * BLOCK, "several blocks");
+        let state = State {
+            v: x.iter().map(|p| [g[0] * p[0] + g[1] * p[1], g[2] * p[0] + g[3] * p[1]]).collect(),
+            rho: (0..n).map(|_| ph.rho0 * (1.0 + jitter())).collect(),
+            s: vec![[0.0; 4]; n],
+            x,
+        };
+        // Unequal masses (±10 %), so that a and b sides are told apart.
+        let mass: Vec<f64> = (0..n).map(|_| ph.rho0 * dx * dx * (1.0 + 10.0 * jitter())).collect();
+        let mut nl = NeighbourList::new(n, kernel.support() * 1.1, 64);
+        nl.rebuild(&state.x).unwrap();
+        let mut prep = vec![Prep::default(); n];
+        let old = vec![Rate { minv: IDENTITY, ..Rate::default() }; n];
+        prepare(&ph, &state, &mass, &old, &mut prep);
+        let mut rates = vec![Rate::default(); n];
+        pair_pass(&ph, &nl, &prep, &state.s, &mut rates, &mut PairBuffers::default());
+        let tr = g[0] + g[3];
+        let (dxx, dyy, dxy) = (g[0], g[3], 0.5 * (g[1] + g[2]));
+        let want = [
+            2.0 * ph.shear * (dxx - tr / 3.0),
+            2.0 * ph.shear * (dyy - tr / 3.0),
+            -2.0 * ph.shear * tr / 3.0,
+            2.0 * ph.shear * dxy,
+        ];
+        let mut p = [0.0; 2];
+        for (a, r) in rates.iter().enumerate() {
+            assert!(r.minv != IDENTITY, "particle {a} uncorrected");
+            let want_drho = -state.rho[a] * tr;
+            assert!((r.drho / want_drho - 1.0).abs() < 1e-9, "particle {a}: drho {} vs {want_drho}", r.drho);
+            for i in 0..4 {
+                assert!(
+                    (r.ds[i] - want[i]).abs() < 1e-9 * ph.shear,
+                    "particle {a}: ds {:?} vs {want:?}",
+                    r.ds
+                );
+            }
+            p[0] += mass[a] * r.acc[0];
+            p[1] += mass[a] * r.acc[1];
+        }
+        let scale: f64 = rates.iter().zip(&mass).map(|(r, m)| m * r.acc[0].hypot(r.acc[1])).sum();
+        assert!(p[0].hypot(p[1]) < 1e-12 * scale, "momentum {p:?} vs {scale:e}");
+    }
+}
