@@ -62,13 +62,9 @@ impl NeighbourList {
         &self.index[s..s + self.count[a] as usize]
     }
 
-    /// Largest displacement of any particle since the last rebuild, mm.
-    pub fn max_displacement(&self, x: &[[f64; 2]]) -> f64 {
-        x.par_iter()
-            .zip(self.built_at.par_iter())
-            .with_min_len(1024)
-            .map(|(p, q)| ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2)).sqrt())
-            .reduce(|| 0.0, f64::max)
+    /// Positions at the last rebuild, mm (the skin criterion measures displacements from them).
+    pub fn built_at(&self) -> &[[f64; 2]] {
+        &self.built_at
     }
 
     /// Rebuilds the list for positions `x`.

@@ -58,6 +58,16 @@ const STAGE_NAMES: [&str; 5] = [
 /// Particles per partial sum of the per-step totals (kinetic energy, plastic work).
 const TOTALS_CHUNK: usize = 1024;
 
+/// One chunk's share of the per-step totals.
+#[derive(Clone, Copy, Debug, Default)]
+struct Totals {
+    kinetic: f64,
+    v2_max: f64,
+    plastic: f64,
+    d2_max: f64,
+    finite: bool,
+}
+
 /// The particle system, its walls and its clock.
 pub struct Simulation {
     material: Material,
@@ -88,6 +98,8 @@ pub struct Simulation {
     clearance: Vec<Clearance>,
     plastic_increment: Vec<f64>,
     neighbours: NeighbourList,
+    /// Largest displacement of any particle since the last rebuild, mm.
+    displacement: f64,
     // Clock and integrals.
     t: f64,
     steps: u64,
@@ -172,6 +184,7 @@ impl Simulation {
             clearance: vec![Clearance::UNKNOWN; n * nw],
             plastic_increment: vec![0.0; n],
             neighbours: NeighbourList::new(n, radius, stride),
+            displacement: 0.0,
             t: 0.0,
             steps: 0,
             rebuilds: 0,
@@ -221,7 +234,7 @@ impl Simulation {
             return Err(Failure { reason: format!("time step collapsed to {dt:e} s") });
         }
         let t0 = Instant::now();
-        if 2.0 * self.neighbours.max_displacement(&self.now.x) > self.skin {
+        if 2.0 * self.displacement > self.skin {
             self.rebuild_neighbours()?;
         }
         let t1 = Instant::now();
@@ -280,33 +293,39 @@ impl Simulation {
         }
         self.t += dt;
         self.steps += 1;
-        // Per-step totals in fixed chunks, added in chunk order (thread-count independent).
+        // Per-step totals in fixed chunks, added in chunk order (thread-count independent),
+        // with the largest displacement since the last rebuild (the next step's skin test).
         let st = &self.now;
-        let parts: Vec<(f64, f64, f64, bool)> =
+        let parts: Vec<Totals> =
             st.v.par_chunks(TOTALS_CHUNK)
                 .zip(st.x.par_chunks(TOTALS_CHUNK))
+                .zip(self.neighbours.built_at().par_chunks(TOTALS_CHUNK))
                 .zip(st.rho.par_chunks(TOTALS_CHUNK))
                 .zip(self.mass.par_chunks(TOTALS_CHUNK))
                 .zip(self.plastic_increment.par_chunks(TOTALS_CHUNK))
-                .map(|((((v, x), rho), m), dwp)| {
-                    let (mut kinetic, mut v2max, mut wp, mut finite) = (0.0, 0.0f64, 0.0, true);
+                .map(|(((((v, x), x0), rho), m), dwp)| {
+                    let mut t = Totals { finite: true, ..Totals::default() };
                     for a in 0..v.len() {
                         let v2 = v[a][0] * v[a][0] + v[a][1] * v[a][1];
-                        kinetic += 0.5 * m[a] * v2;
-                        v2max = v2max.max(v2);
-                        wp += dwp[a];
-                        finite &= x[a][0].is_finite() && x[a][1].is_finite() && rho[a].is_finite();
+                        t.kinetic += 0.5 * m[a] * v2;
+                        t.v2_max = t.v2_max.max(v2);
+                        t.plastic += dwp[a];
+                        let d = [x[a][0] - x0[a][0], x[a][1] - x0[a][1]];
+                        t.d2_max = t.d2_max.max(d[0] * d[0] + d[1] * d[1]);
+                        t.finite &= x[a][0].is_finite() && x[a][1].is_finite() && rho[a].is_finite();
                     }
-                    (kinetic, v2max, wp, finite)
+                    t
                 })
                 .collect();
-        let (mut kinetic, mut v_max, mut finite) = (0.0, 0.0f64, true);
-        for (k, v2, wp, f) in parts {
-            kinetic += k;
-            v_max = v_max.max(v2);
-            self.plastic_work += wp;
-            finite &= f;
+        let (mut kinetic, mut v_max, mut d2_max, mut finite) = (0.0, 0.0f64, 0.0f64, true);
+        for t in parts {
+            kinetic += t.kinetic;
+            v_max = v_max.max(t.v2_max);
+            d2_max = d2_max.max(t.d2_max);
+            self.plastic_work += t.plastic;
+            finite &= t.finite;
         }
+        self.displacement = d2_max.sqrt();
         self.kinetic = kinetic;
         self.v_max = v_max.sqrt();
         self.timers[Stage::Integrate as usize] += t2.elapsed().as_secs_f64();
@@ -336,6 +355,7 @@ impl Simulation {
 
     fn rebuild_neighbours(&mut self) -> Result<(), Failure> {
         self.rebuilds += 1;
+        self.displacement = 0.0;
         self.neighbours.rebuild(&self.now.x).map_err(|o| Failure {
             reason: format!(
                 "particle {} has {} neighbours of higher index, more than the {} slots (particles clumped)",
