@@ -535,3 +535,17 @@ fn issue13_kick_drift_kick_matches_predictor_corrector_energy() {
     assert!(peak <= peak_pc + 1e-3, "kick-drift-kick creates energy: peak {peak:.5} vs {peak_pc:.5} E0");
     assert!(dp < 1e-12, "kick-drift-kick momentum drift {dp:.1e}");
 }
+
+/// Issue 13: `sph.integrator` defaults to kick–drift–kick, selects the predictor–corrector
+/// by name, and an unknown scheme is a case error, not a silent default.
+#[test]
+fn issue13_integrator_is_a_case_setting() {
+    use ecap_scene::{Case, Integrator};
+    let text =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/cases/fagan2012-psi45.toml")).unwrap();
+    let case = Case::parse(&text, "test").unwrap();
+    assert_eq!(case.sph_settings(ResolutionName::Coarse).integrator, Integrator::KickDriftKick);
+    let pc = Case::parse(&format!("{text}\n[sph]\nintegrator = \"predictor_corrector\"\n"), "test").unwrap();
+    assert_eq!(pc.sph_settings(ResolutionName::Coarse).integrator, Integrator::PredictorCorrector);
+    assert!(Case::parse(&format!("{text}\n[sph]\nintegrator = \"leapfrog\"\n"), "test").is_err());
+}
