@@ -1,0 +1,403 @@
+//! The rates of one stage (SPEC §2): per particle the equation of state and the
+//! gradient-corrected stress terms, then the neighbour pair pass.
+//!
+//! Per particle a, summed over neighbours b (each pair evaluated once, see [`pair_pass`]):
+//! - velocity gradient: `L_a = -sum_b (m_b/rho_b) (v_a - v_b) (x) grad_a W_ab`, corrected
+//!   (Bonet & Lok 1999, setting `gradient_correction`) as `L_a M_a^-1` with
+//!   `M_a = sum_b (m_b/rho_b) (x_b - x_a) (x) grad_a W_ab`, exact for linear velocity fields
+//!   also at free and contact surfaces;
+//! - continuity: `drho_a/dt = -rho_a tr(L_a)` (corrected), or the plain
+//!   `sum_b m_b (v_a - v_b) . grad_a W_ab`;
+//! - momentum: `dv_a/dt = sum_b m_b (sigma_a M_a^-1/rho_a² + sigma_b M_b^-1/rho_b² +
+//!   (R_a + R_b) f_ab^n - Pi_ab I) . grad_a W_ab + F_contact/m_a`, `sigma = S - p I`
+//!   (antisymmetric in a, b: momentum is conserved; `M^-1` from the previous evaluation,
+//!   so the sums need one neighbour pass);
+//! - equation of state `p = K (rho/rho0 - 1)`; Jaumann stress rate ([`crate::jaumann`]);
+//! - XSPH (optional): `dx_a/dt = v_a + eps sum_b (m_b/rho_ab) (v_b - v_a) W_ab`.
+
+use crate::cell_list::NeighbourList;
+use crate::gray2001_artificial_stress::artificial_stress;
+use crate::jaumann::stress_rate;
+use crate::kernel::SmoothingKernel;
+use crate::monaghan1992_viscosity::viscosity;
+use crate::state::State;
+use ecap_scene::Vec2;
+use rayon::prelude::*;
+
+/// Per-particle rates of one stage.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Rate {
+    /// Acceleration, mm/s².
+    pub acc: [f64; 2],
+    /// Position rate (velocity, XSPH-corrected), mm/s.
+    pub vel: [f64; 2],
+    /// Density rate, t/mm³/s.
+    pub drho: f64,
+    /// Deviatoric stress rate `[xx, yy, zz, xy]`, MPa/s.
+    pub ds: [f64; 4],
+    /// Inverse of the gradient-correction matrix, row-major (identity when uncorrected).
+    pub minv: [f64; 4],
+}
+
+/// What the pair sums read of a particle, packed in one record (two cache lines) and
+/// refreshed before every stage.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Prep {
+    /// Position, mm.
+    x: Vec2,
+    /// Velocity, mm/s.
+    v: Vec2,
+    /// Density, t/mm³.
+    rho: f64,
+    /// Mass, t/mm.
+    m: f64,
+    /// `m/rho`, mm².
+    vol: f64,
+    /// `(sigma/rho²) M^-1` (the gradient-corrected stress term), row-major `[xx, xy, yx, yy]`.
+    sr: [f64; 4],
+    /// Artificial stress `[xx, yy, xy]`.
+    ra: [f64; 3],
+}
+
+/// Constants of the pair sums.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Physics {
+    pub kernel: SmoothingKernel,
+    pub bulk: f64,
+    pub shear: f64,
+    pub rho0: f64,
+    pub c: f64,
+    pub alpha: f64,
+    pub beta: f64,
+    pub eps_as: f64,
+    pub n_as: f64,
+    pub n_as_int: Option<i32>,
+    pub inv_w_dx: f64,
+    pub xsph: f64,
+    pub correct: bool,
+}
+
+/// Smallest determinant of the correction matrix (1 for a full neighbourhood) at which the
+/// gradient is corrected; below it (a nearly isolated particle) the plain sum is used.
+const MIN_CORRECTION_DET: f64 = 0.05;
+
+/// The identity matrix, row-major.
+pub(crate) const IDENTITY: [f64; 4] = [1.0, 0.0, 0.0, 1.0];
+
+/// Pressure `p = K (rho/rho0 - 1)`, `sigma M^-1/rho²` (with the correction matrix `minv_of`
+/// of the latest evaluation) and the artificial stress of every particle of `st`.
+pub(crate) fn prepare(ph: &Physics, st: &State, mass: &[f64], minv_of: &[Rate], prep: &mut [Prep]) {
+    let (x, v, rho, s) = (&st.x, &st.v, &st.rho, &st.s);
+    prep.par_iter_mut().zip(minv_of.par_iter()).enumerate().with_min_len(512).for_each(|(a, (pr, old))| {
+        let r = rho[a];
+        // Equation of state p = K (rho/rho0 - 1).
+        let p = ph.bulk * (r / ph.rho0 - 1.0);
+        let sig = [s[a][0] - p, s[a][1] - p, s[a][3]];
+        let inv_r2 = 1.0 / (r * r);
+        let [xx, yy, xy] = [sig[0] * inv_r2, sig[1] * inv_r2, sig[2] * inv_r2];
+        let m = if ph.correct { old.minv } else { IDENTITY };
+        *pr = Prep {
+            x: x[a],
+            v: v[a],
+            rho: r,
+            m: mass[a],
+            vol: mass[a] / r,
+            sr: [xx * m[0] + xy * m[2], xx * m[1] + xy * m[3], xy * m[0] + yy * m[2], xy * m[1] + yy * m[3]],
+            ra: if ph.eps_as > 0.0 { artificial_stress(sig, r, ph.eps_as) } else { [0.0; 3] },
+        };
+    });
+}
+
+/// Particles per block of the symmetric pair pass: fixed, so the order of every sum, and
+/// the result, does not depend on the thread count.
+const BLOCK: usize = 256;
+
+/// The pair sums of one particle before the gradient correction.
+#[derive(Clone, Copy, Debug, Default)]
+struct Sums {
+    /// `sum m_b T_ab . grad_a W_ab`, mm/s².
+    acc: [f64; 2],
+    /// `sum m_b v_ab . grad_a W_ab`, t/mm³/s.
+    drho: f64,
+    /// Uncorrected velocity gradient, row-major, 1/s.
+    l: [f64; 4],
+    /// Correction matrix `M`, row-major.
+    mc: [f64; 4],
+    /// XSPH sum `sum (m_b/rho_ab) (v_b - v_a) W_ab`, mm/s.
+    xs: [f64; 2],
+}
+
+impl std::ops::AddAssign for Sums {
+    fn add_assign(&mut self, o: Sums) {
+        for i in 0..2 {
+            self.acc[i] += o.acc[i];
+            self.xs[i] += o.xs[i];
+        }
+        self.drho += o.drho;
+        for i in 0..4 {
+            self.l[i] += o.l[i];
+            self.mc[i] += o.mc[i];
+        }
+    }
+}
+
+/// One block's share of the symmetric pass: the sums its pairs `(a, b)`, `a` in the
+/// block and `b > a`, add to the particles `lo..hi`.
+#[derive(Debug, Default)]
+struct Block {
+    lo: usize,
+    hi: usize,
+    sums: Vec<Sums>,
+}
+
+/// Work buffers of the symmetric pair pass, kept between evaluations.
+#[derive(Debug, Default)]
+pub(crate) struct PairBuffers {
+    blocks: Vec<Block>,
+    /// Per block j, the first block whose range reaches into block j.
+    first: Vec<usize>,
+}
+
+/// The rates of every particle from its pair sums over the neighbours in `nl`, with
+/// deviators `s`. Each pair is evaluated once and added to both particles (the terms are
+/// symmetric or antisymmetric in a, b): blocks of `BLOCK` particles sum their pairs with
+/// `b > a` into private buffers in parallel, and every particle then adds the buffers that
+/// reach it in block order (a fixed-order reduction).
+pub(crate) fn pair_pass(
+    ph: &Physics,
+    nl: &NeighbourList,
+    prep: &[Prep],
+    s: &[[f64; 4]],
+    rates: &mut [Rate],
+    buf: &mut PairBuffers,
+) {
+    let n = prep.len();
+    let nb = n.div_ceil(BLOCK);
+    buf.blocks.resize_with(nb, Block::default);
+    buf.blocks.par_iter_mut().enumerate().for_each(|(k, blk)| {
+        let (lo, end) = (k * BLOCK, ((k + 1) * BLOCK).min(n));
+        let hi = (lo..end).flat_map(|a| nl.of(a).iter().map(|&b| b as usize + 1)).fold(end, usize::max);
+        blk.lo = lo;
+        blk.hi = hi;
+        blk.sums.clear();
+        blk.sums.resize(hi - lo, Sums::default());
+        for a in lo..end {
+            if ph.kernel.is_wendland() {
+                half_pair_sums::<true>(ph, a, nl.of(a), prep, &mut blk.sums, lo);
+            } else {
+                half_pair_sums::<false>(ph, a, nl.of(a), prep, &mut blk.sums, lo);
+            }
+        }
+    });
+    buf.first.clear();
+    buf.first.extend((0..nb).map(|j| (0..=j).find(|&k| buf.blocks[k].hi > j * BLOCK).unwrap_or(j)));
+    let (blocks, first) = (&buf.blocks, &buf.first);
+    rates.par_iter_mut().enumerate().with_min_len(256).for_each(|(i, out)| {
+        let j = i / BLOCK;
+        let mut sum = Sums::default();
+        for blk in &blocks[first[j]..=j] {
+            if i < blk.hi {
+                sum += blk.sums[i - blk.lo];
+            }
+        }
+        *out = finish(ph, &prep[i], s[i], sum);
+    });
+}
+
+/// Adds the pairs `(a, b)`, `b > a`, of particle `a` to both particles' sums in `sums`
+/// (indexed from particle `lo`), with `grad_b W_ba = -grad_a W_ab`.
+#[inline(always)]
+#[allow(clippy::needless_range_loop)] // components of a and b side by side
+fn half_pair_sums<const WENDLAND: bool>(
+    ph: &Physics,
+    a: usize,
+    nbrs: &[u32],
+    prep: &[Prep],
+    sums: &mut [Sums],
+    lo: usize,
+) {
+    let pa = &prep[a];
+    let (xa, va, ra, ma, vola) = (pa.x, pa.v, pa.rho, pa.m, pa.vol);
+    let h = ph.kernel.h();
+    let support2 = 4.0 * h * h;
+    let mut own = Sums::default();
+    for &b in nbrs {
+        let b = b as usize;
+        let pb = &prep[b];
+        let dx = [xa[0] - pb.x[0], xa[1] - pb.x[1]];
+        let r2 = dx[0] * dx[0] + dx[1] * dx[1];
+        if r2 >= support2 {
+            continue;
+        }
+        let r = r2.sqrt();
+        let (w, g) = ph.kernel.eval_in_support::<WENDLAND>(r);
+        let grad = [g * dx[0], g * dx[1]];
+        let dv = [va[0] - pb.v[0], va[1] - pb.v[1]];
+        let (mb, volb) = (pb.m, pb.vol);
+        // Continuity: drho_a/dt = sum m_b v_ab . grad W (the same sign for b).
+        let dvg = dv[0] * grad[0] + dv[1] * grad[1];
+        // Velocity gradient L_ij = -sum (m_b/rho_b) v_ab,i grad_j W, and M likewise
+        // (both products change sign twice for b).
+        let d = [dv[0] * grad[0], dv[0] * grad[1], dv[1] * grad[0], dv[1] * grad[1]];
+        let x = [dx[0] * grad[0], dx[0] * grad[1], dx[1] * grad[0], dx[1] * grad[1]];
+        // Monaghan viscosity and Gray artificial stress.
+        let vr = dv[0] * dx[0] + dv[1] * dx[1];
+        let pi = viscosity(vr, r2, h, ph.c, 0.5 * (ra + pb.rho), ph.alpha, ph.beta);
+        let (mut txx, mut txy, mut tyx, mut tyy) =
+            (pa.sr[0] + pb.sr[0] - pi, pa.sr[1] + pb.sr[1], pa.sr[2] + pb.sr[2], pa.sr[3] + pb.sr[3] - pi);
+        if ph.eps_as > 0.0 {
+            let q = w * ph.inv_w_dx;
+            let f = match ph.n_as_int {
+                Some(4) => {
+                    let q2 = q * q;
+                    q2 * q2
+                }
+                Some(n) => q.powi(n),
+                None => q.powf(ph.n_as),
+            };
+            txx += f * (pa.ra[0] + pb.ra[0]);
+            tyy += f * (pa.ra[1] + pb.ra[1]);
+            txy += f * (pa.ra[2] + pb.ra[2]);
+            tyx += f * (pa.ra[2] + pb.ra[2]);
+        }
+        // Momentum: dv_a/dt = sum m_b (sigma_a/rho_a² + sigma_b/rho_b² + ...) . grad W,
+        // antisymmetric: b gets -m_a times the same product.
+        let tg = [txx * grad[0] + txy * grad[1], tyx * grad[0] + tyy * grad[1]];
+        let ob = &mut sums[b - lo];
+        own.drho += mb * dvg;
+        ob.drho += ma * dvg;
+        for i in 0..4 {
+            own.l[i] -= volb * d[i];
+            ob.l[i] -= vola * d[i];
+            own.mc[i] -= volb * x[i];
+            ob.mc[i] -= vola * x[i];
+        }
+        for i in 0..2 {
+            own.acc[i] += mb * tg[i];
+            ob.acc[i] -= ma * tg[i];
+        }
+        if ph.xsph > 0.0 {
+            let k = w / (0.5 * (ra + pb.rho));
+            for i in 0..2 {
+                own.xs[i] -= mb * k * dv[i];
+                ob.xs[i] += ma * k * dv[i];
+            }
+        }
+    }
+    sums[a - lo] += own;
+}
+
+/// The rates of particle `pa` (deviator `sa`) from its pair sums: the corrected velocity
+/// gradient and divergence, the XSPH velocity and the Jaumann stress rate.
+#[inline(always)]
+fn finish(ph: &Physics, pa: &Prep, sa: [f64; 4], sum: Sums) -> Rate {
+    let Sums { acc, mut drho, mut l, mc, xs } = sum;
+    let mut minv = IDENTITY;
+    if ph.correct {
+        // Corrected gradient L M^-1: exact for linear velocity fields, also at the surface;
+        // the continuity equation then uses the same divergence, drho/dt = -rho tr(L).
+        let det = mc[0] * mc[3] - mc[1] * mc[2];
+        if det > MIN_CORRECTION_DET {
+            let inv = [mc[3] / det, -mc[1] / det, -mc[2] / det, mc[0] / det];
+            minv = inv;
+            l = [
+                l[0] * inv[0] + l[1] * inv[2],
+                l[0] * inv[1] + l[1] * inv[3],
+                l[2] * inv[0] + l[3] * inv[2],
+                l[2] * inv[1] + l[3] * inv[3],
+            ];
+            drho = -pa.rho * (l[0] + l[3]);
+        }
+    }
+    Rate {
+        acc,
+        vel: [pa.v[0] + ph.xsph * xs[0], pa.v[1] + ph.xsph * xs[1]],
+        drho,
+        ds: stress_rate(l, sa, ph.shear),
+        minv,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ecap_scene::Kernel;
+
+    /// The symmetric pass, over several blocks, reproduces a linear velocity field
+    /// `v = G x` exactly (the corrected gradient is exact for it): every particle with an
+    /// invertible correction matrix gets `drho/dt = -rho tr(G)` and, stress free,
+    /// `dS/dt = 2 mu dev(sym G)`, and the pass conserves momentum (sum m a = 0, with the
+    /// pressure of jittered densities and the viscosity of the approaching pairs).
+    #[test]
+    fn symmetric_pass_is_exact_for_linear_velocity() {
+        let (dx, nx, ny) = (0.1, 30, 40);
+        let h = 1.3 * dx;
+        let kernel = SmoothingKernel::new(Kernel::WendlandC2, h);
+        let ph = Physics {
+            kernel,
+            bulk: 150_000.0,
+            shear: 46_000.0,
+            rho0: 8.96e-9,
+            c: 4.5e6,
+            alpha: 1.0,
+            beta: 1.0,
+            eps_as: 0.3,
+            n_as: 4.0,
+            n_as_int: Some(4),
+            inv_w_dx: 1.0 / kernel.value(dx),
+            xsph: 0.0,
+            correct: true,
+        };
+        let g = [0.3, -1.1, 0.7, -0.5];
+        let mut s = 7u64;
+        let mut jitter = || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((s >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 0.2 * dx
+        };
+        let x: Vec<Vec2> = (0..nx * ny)
+            .map(|k| [(k % nx) as f64 * dx + jitter(), (k / nx) as f64 * dx + jitter()])
+            .collect();
+        let n = x.len();
+        assert!(n > 4 * BLOCK, "several blocks");
+        let state = State {
+            v: x.iter().map(|p| [g[0] * p[0] + g[1] * p[1], g[2] * p[0] + g[3] * p[1]]).collect(),
+            rho: (0..n).map(|_| ph.rho0 * (1.0 + jitter())).collect(),
+            s: vec![[0.0; 4]; n],
+            x,
+        };
+        // Unequal masses (±10 %), so that a and b sides are told apart.
+        let mass: Vec<f64> = (0..n).map(|_| ph.rho0 * dx * dx * (1.0 + 10.0 * jitter())).collect();
+        let mut nl = NeighbourList::new(n, kernel.support() * 1.1, 64);
+        nl.rebuild(&state.x).unwrap();
+        let mut prep = vec![Prep::default(); n];
+        let old = vec![Rate { minv: IDENTITY, ..Rate::default() }; n];
+        prepare(&ph, &state, &mass, &old, &mut prep);
+        let mut rates = vec![Rate::default(); n];
+        pair_pass(&ph, &nl, &prep, &state.s, &mut rates, &mut PairBuffers::default());
+        let tr = g[0] + g[3];
+        let (dxx, dyy, dxy) = (g[0], g[3], 0.5 * (g[1] + g[2]));
+        let want = [
+            2.0 * ph.shear * (dxx - tr / 3.0),
+            2.0 * ph.shear * (dyy - tr / 3.0),
+            -2.0 * ph.shear * tr / 3.0,
+            2.0 * ph.shear * dxy,
+        ];
+        let mut p = [0.0; 2];
+        for (a, r) in rates.iter().enumerate() {
+            assert!(r.minv != IDENTITY, "particle {a} uncorrected");
+            let want_drho = -state.rho[a] * tr;
+            assert!((r.drho / want_drho - 1.0).abs() < 1e-9, "particle {a}: drho {} vs {want_drho}", r.drho);
+            for i in 0..4 {
+                assert!(
+                    (r.ds[i] - want[i]).abs() < 1e-9 * ph.shear,
+                    "particle {a}: ds {:?} vs {want:?}",
+                    r.ds
+                );
+            }
+            p[0] += mass[a] * r.acc[0];
+            p[1] += mass[a] * r.acc[1];
+        }
+        let scale: f64 = rates.iter().zip(&mass).map(|(r, m)| m * r.acc[0].hypot(r.acc[1])).sum();
+        assert!(p[0].hypot(p[1]) < 1e-12 * scale, "momentum {p:?} vs {scale:e}");
+    }
+}
