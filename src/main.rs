@@ -415,17 +415,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
         Command::Reproduce { paper, fresh, out, run, planning } => {
-            let mut needed = Vec::new();
-            for name in ecap_bench::reproduce::CASES {
-                let case = ecap_scene::resolve_case(name)?;
-                let res = case.resolution(run.resolution.into()).clone();
-                needed.push(Needed {
-                    case: case.clone(),
-                    method: Method::Sph,
-                    resolution_mm: res.sph_spacing_mm,
-                });
-                needed.push(Needed { case, method: Method::Fem, resolution_mm: res.fem_element_mm });
-            }
+            let needed = ecap_bench::reproduce::needed(run.resolution.into())?;
             if !fresh && let Some(code) = plan_or_check(&needed, &planning, &paper)? {
                 return Ok(code);
             }

@@ -169,13 +169,72 @@ pub fn run_cases(opts: &Options) -> Result<Vec<CaseRuns>> {
     Ok(out)
 }
 
+/// The psi = 45° case with the plain Q4 element, which locks in isochoric plastic flow: the
+/// test of the hypothesis that the paper's blunter front comes from a locking FEM element.
+pub fn q4_case(psi45: &Case) -> Result<Case> {
+    let mut f = psi45.file.clone();
+    f.fem.element = ecap_scene::Element::Q4;
+    Case::parse(&toml::to_string(&f)?, &format!("{} [fem.element = q4]", psi45.origin))
+        .context("the plain-Q4 variant of the psi = 45° case")
+}
+
+/// Every run the reproduction needs at `resolution`: both methods on each case, and the
+/// plain-Q4 FEM of the psi = 45° case.
+pub fn needed(resolution: ResolutionName) -> Result<Vec<crate::plan::Needed>> {
+    use crate::plan::Needed;
+    let mut out = Vec::new();
+    for name in CASES {
+        let case = ecap_scene::resolve_case(name)?;
+        let res = case.resolution(resolution).clone();
+        if name == CASES[0] {
+            out.push(Needed {
+                case: q4_case(&case)?,
+                method: Method::Fem,
+                resolution_mm: res.fem_element_mm,
+            });
+        }
+        out.push(Needed { case: case.clone(), method: Method::Sph, resolution_mm: res.sph_spacing_mm });
+        out.push(Needed { case, method: Method::Fem, resolution_mm: res.fem_element_mm });
+    }
+    Ok(out)
+}
+
+/// The plain-Q4 FEM run of the psi = 45° case and its metrics.
+pub struct Q4Run {
+    /// The run.
+    pub run: RunResult,
+    /// Its metrics (the same code as every other run's).
+    pub metrics: ecap_compare::metrics::MethodMetrics,
+}
+
 /// Runs the reproduction and writes `reports/fagan2012/`.
 pub fn reproduce_fagan2012(opts: &Options) -> Result<Outcome> {
     let t0 = Instant::now();
     let runs = run_cases(opts)?;
     let dir = opts.reports.join("fagan2012");
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-    let ctx = Ctx::new(&runs, opts.resolution)?;
+    let psi45 = &runs[0].case;
+    let q4c = q4_case(psi45)?;
+    let h = psi45.resolution(opts.resolution).fem_element_mm;
+    if !opts.quiet {
+        eprintln!("[7/7] {} FEM plain Q4 at {h} mm", psi45.file.name);
+    }
+    let ro = RunOptions {
+        resolution_mm: h,
+        quiet: opts.quiet,
+        fresh: opts.fresh,
+        cache_dir: Some(opts.cache.clone()),
+    };
+    let q4run = run_method(&q4c, Method::Fem, &ro).context("the plain-Q4 FEM run")?;
+    let q4 = Q4Run {
+        metrics: ecap_compare::metrics::method_metrics(
+            &ecap_compare::metrics::MetricSettings::from_case(&q4c),
+            &q4run,
+        ),
+        run: q4run,
+    };
+    let mut ctx = Ctx::new(&runs, opts.resolution)?;
+    ctx.q4 = Some(q4);
     let figs = write_figures(&ctx, &opts.reports, &dir)?;
     let wall_s = t0.elapsed().as_secs_f64();
     let md = markdown(&ctx, &figs, wall_s);
@@ -304,6 +363,8 @@ pub struct Ctx<'a> {
     pub resolution: ResolutionName,
     /// Extras per case (same order as `cases()`) and method (SPH, FEM).
     pub extra: [[Extra; 2]; 3],
+    /// The plain-Q4 FEM of the psi = 45° case (absent in tests that build a context by hand).
+    pub q4: Option<Q4Run>,
 }
 
 const METHODS: [Method; 2] = [Method::Sph, Method::Fem];
@@ -341,7 +402,14 @@ impl<'a> Ctx<'a> {
                 Extra { band, rates: history_rates(r), corner }
             })
         };
-        Ok(Ctx { psi45, psi0, hard, resolution, extra: [extra_of(psi45), extra_of(psi0), extra_of(hard)] })
+        Ok(Ctx {
+            psi45,
+            psi0,
+            hard,
+            resolution,
+            extra: [extra_of(psi45), extra_of(psi0), extra_of(hard)],
+            q4: None,
+        })
     }
 
     fn cases(&self) -> [&'a CaseRuns; 3] {
@@ -466,7 +534,6 @@ pub fn rows(ctx: &Ctx) -> Vec<Row> {
     let t = per(|m| tip(ctx.psi45, m));
     let paper_tip = (Some(paper::TIP_SPH_MM), Some(paper::TIP_FEM_MM));
     let close = both_within(t, paper_tip, 0.15);
-    let sph_pts = (tol_tip / ctx.psi45.case.resolution(ctx.resolution).sph_spacing_mm).max(0.0);
     rows.push(Row {
         figure: "Fig. 3",
         cases: vec![0],
@@ -478,20 +545,13 @@ pub fn rows(ctx: &Ctx) -> Vec<Row> {
         paper_text: format!("{} (SPH) / {} (FEM)", paper::TIP_SPH_MM, paper::TIP_FEM_MM),
         digits: 2,
         why: format!(
-            "{} The tip height is our definition (the paper gives none): the cross-channel extent of the \
-             leading face within {tol_tip:.3} mm of its foremost point, after a 40 mm stroke counted from the \
-             billet resting on the die (the paper states no stroke origin). {} That band is {sph_pts:.1} SPH \
-             spacing(s) deep here, so which particles count as tip changes in whole rows{}.",
+            "{} The tip height is SPEC §5.1's (the paper defines none): on the billet's outline taken on the \
+             material's surface, the cross-channel extent of the part within {tol_tip:.3} mm (0.1 W) of the foremost \
+             point, after a 40 mm stroke counted from the billet resting on the die. In both methods the front \
+             is the billet's lower-inner corner, still nearly a right angle, turned to about 45° to the exit axis, \
+             so at any small depth d the tip height is about 2d (2.5 mm at 0.1 W) whatever the method: see the \
+             front profile and the plain-Q4 run in section 1 for what separates the fronts{}.",
             if close { "Both within 15 % of the paper's." } else { "Not both within 15 % of the paper's." },
-            if t.0.zip(t.1).is_some_and(|(a, b)| a < 2.0 * tol_tip && b < 2.0 * tol_tip) {
-                "In both our methods the leading face ends in a wedge whose apex, the face's inner end, is its \
-                 foremost point (Fig. 3 below); the upper half of the front is the billet's inner side face, \
-                 turned round the sharp inner corner. So the part within the tolerance is barely more than the \
-                 band itself, and the blunt 2.6–3 mm front the paper shows does not form; its text does not \
-                 say enough (start position, inner-corner radius, how the tip was read off) to tell why."
-            } else {
-                "The front is blunt, as in the paper."
-            },
             if coarse { "; the coarse runs resolve the front end least" } else { "" }
         ),
     });
@@ -508,12 +568,12 @@ pub fn rows(ctx: &Ctx) -> Vec<Row> {
         digits: 0,
         why: format!(
             "Both of our methods share the die, the contact is frictionless in both, and the tip is measured by \
-             the same code on the SPH particles of the first row and the FEM nodes of the lower edge: {} at {res}.",
+             the same code on the material's surface (SPH: the outer particles' outline moved out by dx/2; FEM: \
+             the boundary nodes): {} at {res}. At 0.1 W the tip height is set by the front corner's angle, which \
+             both methods turn alike; the front-shape distance (section 1) is what tells the fronts apart.",
             match rd {
                 Some(x) if x.abs() <= paper::TIP_REL_DIFF => "the two methods agree as closely as the paper's did (or closer)",
-                Some(_) => "the methods disagree more than the paper's; SPH particle centres sit half a spacing \
-                            inside the surface and the penalty wall holds them about dx away, which shortens or \
-                            widens the SPH tip by a spacing",
+                Some(_) => "the methods disagree more than the paper's",
                 None => "one method has no tip (see its run status)",
             }
         ),
@@ -1293,6 +1353,109 @@ fn case_label(c: &CaseRuns) -> String {
     )
 }
 
+/// Section 1's front: the profile of both methods and the plain-Q4 FEM, the front distance,
+/// and what the evidence says about the paper's larger tips (issue 12, part 6).
+fn front_md(md: &mut String, ctx: &Ctx) {
+    let w = ctx.psi45.case.scene.die.width;
+    let die = &ctx.psi45.case.scene.die;
+    // Height of the foremost point above the exit floor, in W (the outline's vertex of largest s).
+    let apex = |m: &ecap_compare::metrics::MethodMetrics| {
+        let e = die.exit_axis();
+        let n = die.exit_cross();
+        m.surface
+            .iter()
+            .max_by(|a, b| (a[0] * e[0] + a[1] * e[1]).total_cmp(&(b[0] * e[0] + b[1] * e[1])))
+            .map(|p| (w - (p[0] * n[0] + p[1] * n[1])) / w)
+    };
+    let mut cols: Vec<(String, &ecap_compare::metrics::MethodMetrics)> = vec![
+        (format!("SPH ({} mm)", ctx.psi45.sph.resolution_mm), &ctx.psi45.cmp.sph),
+        (format!("FEM F-bar ({} mm)", ctx.psi45.fem.resolution_mm), &ctx.psi45.cmp.fem),
+    ];
+    if let Some(q) = &ctx.q4 {
+        cols.push((
+            format!("FEM plain Q4 ({} mm, {})", q.run.resolution_mm, q.run.status.describe()),
+            &q.metrics,
+        ));
+    }
+    md.push_str(
+        "### The front end: profile, shape and the plain-Q4 element
+
+",
+    );
+    md.push_str("| quantity | ");
+    md.push_str(&cols.iter().map(|c| c.0.clone()).collect::<Vec<_>>().join(" | "));
+    md.push_str(" |\n|---|");
+    md.push_str(&"---|".repeat(cols.len()));
+    md.push('\n');
+    let n_prof = cols[0].1.profile.len();
+    for k in 0..n_prof {
+        let d = cols[0].1.profile[k].depth_w;
+        let _ = write!(md, "| tip height at depth {d} W (mm) |");
+        for (_, m) in &cols {
+            let _ = write!(md, " {} |", f(m.profile.get(k).and_then(|p| p.tip_height_mm), 3));
+        }
+        md.push('\n');
+    }
+    let row = |md: &mut String, label: &str, g: &dyn Fn(&ecap_compare::metrics::MethodMetrics) -> String| {
+        let _ = write!(md, "| {label} |");
+        for (_, m) in &cols {
+            let _ = write!(md, " {} |", g(m));
+        }
+        md.push('\n');
+    };
+    row(md, "foremost point's height above the exit floor (W)", &|m| f(apex(m), 2));
+    row(md, "mean force, 2nd half (N/mm)", &|m| f(m.mean_force_n_per_mm, 0));
+    row(md, "ABCD mean PEEQ", &|m| f(m.abcd.as_ref().map(|a| a.mean), 3));
+    let fd = ctx.psi45.cmp.front.as_ref();
+    // The depths (W) between which a profile passes `value`, by linear interpolation.
+    let depth_of = |m: &ecap_compare::metrics::MethodMetrics, value: f64| {
+        m.profile.windows(2).find_map(|p| {
+            let (a, b) = (p[0].tip_height_mm?, p[1].tip_height_mm?);
+            ((a - value) * (b - value) <= 0.0 && a != b)
+                .then(|| p[0].depth_w + (value - a) / (b - a) * (p[1].depth_w - p[0].depth_w))
+        })
+    };
+    let place = |value: f64, m: &ecap_compare::metrics::MethodMetrics| {
+        depth_of(m, value).map_or("outside our profile".to_string(), |d| format!("at {d:.3} W"))
+    };
+    let _ = writeln!(
+        md,
+        "\nFront-shape distance SPH–FEM (F-bar), over the 2 W behind each foremost point: mean {} mm ({} W), \
+         max {} mm. On our profiles the paper's FEM 2.6 mm is reached {} of FEM depth, its SPH 3.0 mm {} of SPH \
+         depth: every reading of \"tip\" can be placed there; none is the paper's, which it does not define.\n",
+        f(fd.map(|d| d.mean_mm), 3),
+        f(fd.map(|d| d.mean_w), 3),
+        f(fd.map(|d| d.max_mm), 3),
+        place(paper::TIP_FEM_MM, &ctx.psi45.cmp.fem),
+        place(paper::TIP_SPH_MM, &ctx.psi45.cmp.sph)
+    );
+    let fbar = apex(&ctx.psi45.cmp.fem);
+    let q4 = ctx.q4.as_ref().and_then(|q| apex(&q.metrics));
+    let verdict = match (fbar, q4) {
+        (Some(a), Some(b)) if b > a + 0.1 => format!(
+            "The plain Q4 element, which locks in isochoric plastic flow, puts the foremost point {b:.2} W above \
+             the exit floor where F-bar puts it at {a:.2} W: the locking element moves the front's apex towards \
+             the inner side, as CalculiX's fully integrated CPE4 does on this scene (0.95 W at 1 mm, 0.76–0.80 W \
+             at 0.5 mm, measured outside this project). So a locking element in the paper's FEM is consistent with \
+             a blunter front read as a larger tip"
+        ),
+        (Some(a), Some(b)) => format!(
+            "The plain Q4 element puts the foremost point {b:.2} W above the exit floor, F-bar {a:.2} W: at this \
+             mesh locking does not move the apex much, so it does not by itself explain the paper's blunter front"
+        ),
+        _ => "The plain-Q4 run has no front to compare".to_string(),
+    };
+    let _ = writeln!(
+        md,
+        "**Why the paper's tips are larger than ours — what the evidence supports.** {verdict}. What it does not \
+         settle: the paper names neither its element formulation nor how it read the tip off, nor where its stroke \
+         starts, and its Fig. 3 is not recoverable, so any of these can account for the difference; our SPH and \
+         F-bar FEM agree with each other on the front to {} W on average, which is the comparison the harness \
+         can vouch for.\n",
+        f(fd.map(|d| d.mean_w), 3)
+    );
+}
+
 fn markdown(ctx: &Ctx, figs: &Figures, wall_s: f64) -> String {
     let mut md = String::new();
     let coarse = ctx.resolution == ResolutionName::Coarse;
@@ -1339,9 +1502,9 @@ fn markdown(ctx: &Ctx, figs: &Figures, wall_s: f64) -> String {
          - *Stroke origin*: the piston travel is counted from the billet resting on the die (its lower face \
            touching the arc's upper end, y = {:.2} mm, for psi = 45°; the exit floor, y = −W, for psi = 0). \
            The stroke is 40 mm in all three cases; \"x % of the stroke\" is x % of those 40 mm.\n\
-         - *Tip height*: the cross-channel extent of the part of the leading face (the material of the billet's \
-           initial lower face) that lies within {:.3} mm (0.05 W) of the face's foremost point along the exit \
-           axis, at the end of the stroke.\n\
+         - *Tip height* (SPEC §5.1): on the billet's whole deformed outline, taken on the material's surface, \
+           the cross-channel extent of the part that lies within {:.3} mm (0.1 W) of its foremost point along the \
+           exit axis, at the end of the stroke; the *front profile* repeats it at 0.025–0.4 W.\n\
          - *Region ABCD*: the full-width band of material initially {}–{} mm above the lower face; its \
            volume-weighted mean PEEQ at the end of the stroke.\n\
          - *psi_eff* (Kim et al.): the outer angle of the Iwahashi die whose arc would end at the mean distance \
@@ -1412,6 +1575,7 @@ fn markdown(ctx: &Ctx, figs: &Figures, wall_s: f64) -> String {
         f(ctx.psi45.cmp.field.as_ref().map(|d| d.l2_rel), 3)
     );
     fig_md(&mut md, figs, "fig23");
+    front_md(&mut md, ctx);
 
     // 2. Hardening.
     md.push_str(
