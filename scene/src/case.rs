@@ -138,10 +138,12 @@ pub enum Kernel {
 #[serde(rename_all = "snake_case")]
 pub enum Integrator {
     /// Kick–drift–kick velocity Verlet: one rate evaluation per step, the rates of the
-    /// step's end reused as the next step's start.
-    #[default]
+    /// step's end reused as the next step's start; stable only to CFL ≈ 0.4 (it blew up on
+    /// the hardening case at 0.25 mm and CFL 0.3), so not the default.
     KickDriftKick,
-    /// Improved Euler (Heun) predictor–corrector: two rate evaluations per step (for studies).
+    /// Improved Euler (Heun) predictor–corrector, SPEC §2: two rate evaluations per step,
+    /// stable to CFL ≈ 0.7.
+    #[default]
     PredictorCorrector,
 }
 
@@ -174,8 +176,8 @@ pub struct SphSettings {
     /// momentum equations (true: exact for linear velocity fields, also at the free and
     /// contact surfaces; false: the plain SPH sums).
     pub gradient_correction: bool,
-    /// Time integrator (kick–drift–kick: one rate evaluation per step, half the cost of the
-    /// predictor–corrector at the same CFL number).
+    /// Time integrator (the predictor–corrector of SPEC §2; kick–drift–kick costs half per
+    /// step at the same CFL number but has half the stability margin).
     pub integrator: Integrator,
 }
 
@@ -193,7 +195,7 @@ impl Default for SphSettings {
             xsph: 0.0,
             contact_stiffness: 1.0,
             gradient_correction: true,
-            integrator: Integrator::KickDriftKick,
+            integrator: Integrator::PredictorCorrector,
         }
     }
 }

@@ -544,8 +544,8 @@ fn issue13_integrator_is_a_case_setting() {
     let text =
         std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/cases/fagan2012-psi45.toml")).unwrap();
     let case = Case::parse(&text, "test").unwrap();
-    assert_eq!(case.sph_settings(ResolutionName::Coarse).integrator, Integrator::KickDriftKick);
-    let pc = Case::parse(&format!("{text}\n[sph]\nintegrator = \"predictor_corrector\"\n"), "test").unwrap();
-    assert_eq!(pc.sph_settings(ResolutionName::Coarse).integrator, Integrator::PredictorCorrector);
+    assert_eq!(case.sph_settings(ResolutionName::Coarse).integrator, Integrator::PredictorCorrector);
+    let kdk = Case::parse(&format!("{text}\n[sph]\nintegrator = \"kick_drift_kick\"\n"), "test").unwrap();
+    assert_eq!(kdk.sph_settings(ResolutionName::Coarse).integrator, Integrator::KickDriftKick);
     assert!(Case::parse(&format!("{text}\n[sph]\nintegrator = \"leapfrog\"\n"), "test").is_err());
 }
