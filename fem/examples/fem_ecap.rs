@@ -1,5 +1,6 @@
 //! Runs one ECAP case with the FEM and prints the cost breakdown (release timing for the
-//! performance report): `cargo run --release -p ecap-fem --example fem_ecap -- CASE H [q4]`.
+//! performance report): `cargo run --release -p ecap-fem --example fem_ecap -- CASE H [q4]`;
+//! `FEM_STROKE=3` shortens the stroke to 3 mm, `FEM_VERBOSE=1` prints every increment.
 
 use ecap_scene::{Element, Progress, ResolutionName, resolve_case};
 
@@ -15,7 +16,10 @@ impl Progress for Print {
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().collect();
-    let case = resolve_case(args.get(1).map_or("fagan2012-psi45", |s| s.as_str()))?;
+    let mut case = resolve_case(args.get(1).map_or("fagan2012-psi45", |s| s.as_str()))?;
+    if let Some(s) = std::env::var_os("FEM_STROKE") {
+        case.scene.stroke = s.to_string_lossy().parse()?;
+    }
     let mut settings = case.fem_settings(ResolutionName::Coarse);
     if let Some(h) = args.get(2) {
         settings.element_mm = h.parse()?;

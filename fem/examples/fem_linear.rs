@@ -22,6 +22,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         penalty: 10.0 * sc.material.youngs_modulus / h,
         gap_tolerance: 1e-6 * h,
         loads: Vec::new(),
+        vertices: Vec::new(),
     };
     let mut solver = Solver::new(model)?;
     let n = solver.free_dofs();

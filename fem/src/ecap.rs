@@ -3,7 +3,7 @@
 //! result (SPEC §3, §4).
 
 use crate::FemError;
-use crate::contact::Obstacle;
+use crate::contact::{DieContact, Obstacle};
 use crate::mesh::Mesh;
 use crate::model::{Model, NewtonSettings, Solver};
 use ecap_scene::timers::{peak_memory_bytes, stage};
@@ -15,6 +15,16 @@ use std::time::Instant;
 
 /// Growth factor of the increment after a fast (<= 4 iterations) convergence.
 const GROWTH: f64 = 1.5;
+/// Growth factor after a moderate (<= 8 iterations) convergence: recovery after cut-backs.
+const RECOVERY: f64 = 1.2;
+/// Blend length of the sharp inner vertex in the contact law, as a fraction of the element
+/// size (contact module header; the issue allows at most h/10).
+const VERTEX_BLEND_RATIO: f64 = 0.1;
+/// Modified Newton: the LU is reused while each iteration cuts the residual by this factor
+/// (measured on fagan2012-psi45: see `examples/fem_ladder.rs`).
+const REUSE_CONTRACTION: f64 = 0.25;
+/// Increment floor as a fraction of the largest increment: the only place a run fails.
+const FLOOR_RATIO: f64 = 1e-6;
 
 fn validate(settings: &FemSettings, scene: &Scene) -> Result<(), FemError> {
     let h = settings.element_mm;
@@ -61,7 +71,7 @@ pub fn run(
     let n_elem = mesh.cells.len();
     let n_nodes = mesh.nodes.len();
     let constrained: Vec<usize> = top.iter().map(|&n| 2 * n + 1).collect();
-    let die: Box<dyn Obstacle> = Box::new(scene.die.clone());
+    let die: Box<dyn Obstacle> = Box::new(DieContact::new(scene.die.clone(), VERTEX_BLEND_RATIO * h));
     let model = Model {
         mesh,
         material: scene.material,
@@ -71,6 +81,8 @@ pub fn run(
         penalty: settings.penalty * scene.material.youngs_modulus / h,
         gap_tolerance: 1e-6 * h,
         loads: Vec::new(),
+        // The sharp inner vertex against the billet's boundary edges (contact module header).
+        vertices: if scene.die.r_inner > 0.0 { Vec::new() } else { vec![(0, [0.0, 0.0])] },
     };
     let mut solver = Solver::new(model)?;
     let ctl = NewtonSettings {
@@ -78,11 +90,12 @@ pub fn run(
         max_iterations: settings.max_newton_iterations,
         line_search: true,
         force_floor: 1e-6 * scene.material.yield_stress * scene.billet_width,
+        reuse_contraction: REUSE_CONTRACTION,
     };
     let stroke = scene.stroke;
     let max_step = settings.increment_ratio * h;
     // Floor on the increment so a stalled run ends instead of crawling.
-    let min_step = 1e-6 * max_step;
+    let min_step = FLOOR_RATIO * max_step;
     let frame_strokes: Vec<f64> = scene.frames.iter().map(|f| f * stroke).collect();
     let mut frames = Vec::new();
     let mut history = vec![HistorySample::default()];
@@ -99,16 +112,20 @@ pub fn run(
         let target = (s + step).min(frame_strokes.get(next_frame).copied().unwrap_or(stroke)).min(stroke);
         let ds = target - s;
         let prescribed = vec![-target; constrained.len()];
-        let predictor = if last_step > 0.0 { ds / last_step } else { 0.0 };
+        // Extrapolate the last increment, except after repeated cut-backs (start afresh).
+        let predictor = if last_step > 0.0 && cutbacks < 2 { ds / last_step } else { 0.0 };
         let outcome = solver.increment(&prescribed, predictor, &ctl);
         let outcome = match outcome {
-            Ok(rep) if rep.max_penetration > settings.max_penetration_ratio * h => Err(format!(
-                "penetration {:.4} mm beyond {:.4} mm",
-                rep.max_penetration,
-                settings.max_penetration_ratio * h
+            Ok(rep) if rep.max_penetration > settings.max_penetration_ratio * h => Err((
+                format!(
+                    "penetration {:.4} mm beyond {:.4} mm",
+                    rep.max_penetration,
+                    settings.max_penetration_ratio * h
+                ),
+                None,
             )),
             Ok(rep) => Ok(rep),
-            Err(e) => Err(e.to_string()),
+            Err(e) => Err((e.to_string(), e.worst())),
         };
         match outcome {
             Ok(rep) => {
@@ -129,6 +146,8 @@ pub fn run(
                 cutbacks = 0;
                 if rep.iterations <= 4 {
                     step = (step * GROWTH).min(max_step);
+                } else if rep.iterations <= 8 {
+                    step = (step * RECOVERY).min(max_step);
                 }
                 if next_frame < frame_strokes.len() && (s - frame_strokes[next_frame]).abs() <= tol_s {
                     let t = Instant::now();
@@ -145,15 +164,26 @@ pub fn run(
                     ),
                 );
             }
-            Err(reason) => {
-                // Up to `max_cutbacks` consecutive halvings of the failed increment.
-                if cutbacks < settings.max_cutbacks && ds > min_step {
+            Err((reason, worst)) => {
+                // Cut back until the floor: halvings, then quarterings once `max_cutbacks`
+                // consecutive halvings have not got through (adaptive depth).
+                if ds > min_step * (1.0 + 1e-9) {
                     cutbacks += 1;
-                    step = (0.5 * ds).max(min_step);
+                    let w = worst.map_or(String::new(), |w| format!(" (node {})", w.node));
+                    progress.update(s, stroke, &format!("cut-back {cutbacks} of {ds:.3e} mm: {reason}{w}"));
+                    let factor = if cutbacks > settings.max_cutbacks { 0.25 } else { 0.5 };
+                    step = (factor * ds).max(min_step);
                     continue;
                 }
+                let at = worst.map_or(String::new(), |w| {
+                    let walls = solver.model().obstacles[0].walls_near(w.position, 0.1 * h);
+                    format!(
+                        "; node {} at [{:.4}, {:.4}] mm touches: {walls}",
+                        w.node, w.position[0], w.position[1]
+                    )
+                });
                 failure = Some(format!(
-                    "at stroke {s:.4} mm (increment {ds:.3e} mm after {cutbacks} cut-backs): {reason}"
+                    "at stroke {s:.4} mm (increment {ds:.3e} mm at the floor after {cutbacks} cut-backs): {reason}{at}"
                 ));
                 break;
             }

@@ -17,9 +17,9 @@ pub mod mesh;
 pub mod model;
 pub mod q4_fbar;
 
-pub use contact::{FlatWall, Obstacle};
+pub use contact::{DieContact, FlatWall, Obstacle};
 pub use mesh::Mesh;
-pub use model::{IncrementError, IncrementReport, Model, NewtonSettings, Solver};
+pub use model::{IncrementError, IncrementReport, Model, NewtonSettings, Solver, Worst};
 
 use thiserror::Error;
 

@@ -2,15 +2,20 @@
 //! (from the element connectivity of the free dofs) and reused for every Newton iteration.
 //!
 //! The tangent of the finite-strain F-bar element is not symmetric, so this is a partial-
-//! pivoting LU (COLAMD ordering). It is forced supernodal and run sequentially: on the
-//! ECAP meshes (4–7k dofs) that is 4x faster than faer's default parallel choice (measured
-//! with `examples/fem_linear.rs`), and the numeric storage and scratch are reused.
+//! pivoting LU (COLAMD ordering). It is forced supernodal, and run sequentially below
+//! [`PARALLEL_DOFS`] unknowns: on the 4–7k dof meshes that is 4x faster than faer's
+//! default parallel choice, at 24k dofs the parallel factorisation is 1.6x faster than the
+//! sequential one (measured with `examples/fem_linear.rs`). The numeric storage and
+//! scratch are reused.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::linalg::lu::{LuRef, LuSymbolicParams, NumericLu, SymbolicLu, factorize_symbolic_lu};
 use faer::sparse::{SparseColMat, Triplet};
 use faer::{Conj, Mat, Par};
+
+/// Unknowns from which the numeric LU runs on the rayon pool.
+pub const PARALLEL_DOFS: usize = 16_000;
 
 /// Square sparse matrix with a fixed pattern, its values refilled in place, and the
 /// reusable symbolic LU factorisation with its numeric storage.
@@ -21,6 +26,7 @@ pub struct LinearSystem {
     factored: bool,
     factor_mem: MemBuffer,
     solve_mem: MemBuffer,
+    par: Par,
 }
 
 /// Why a solve failed.
@@ -40,8 +46,9 @@ impl LinearSystem {
         };
         let symbolic = factorize_symbolic_lu(matrix.symbolic(), params)
             .map_err(|e| SolveError(format!("symbolic LU: {e:?}")))?;
+        let par = if n >= PARALLEL_DOFS { Par::rayon(0) } else { Par::Seq };
         let factor_mem =
-            MemBuffer::try_new(symbolic.factorize_numeric_lu_scratch::<f64>(Par::Seq, Default::default()))
+            MemBuffer::try_new(symbolic.factorize_numeric_lu_scratch::<f64>(par, Default::default()))
                 .map_err(|e| SolveError(format!("LU scratch: {e:?}")))?;
         let solve_mem = MemBuffer::try_new(symbolic.solve_in_place_scratch::<f64>(1, Par::Seq))
             .map_err(|e| SolveError(format!("solve scratch: {e:?}")))?;
@@ -52,6 +59,7 @@ impl LinearSystem {
             factored: false,
             factor_mem,
             solve_mem,
+            par,
         })
     }
 
@@ -84,7 +92,7 @@ impl LinearSystem {
             .factorize_numeric_lu(
                 &mut self.numeric,
                 self.matrix.as_ref(),
-                Par::Seq,
+                self.par,
                 MemStack::new(&mut self.factor_mem),
                 Default::default(),
             )

@@ -7,7 +7,7 @@
 //! backtracking the step when the residual grows. An increment that fails leaves the
 //! converged state untouched, so the caller can cut back.
 
-use crate::contact::{Obstacle, penalty};
+use crate::contact::{Obstacle, penalty, vertex_edge_penalty};
 use crate::exponential_map::{Constants, PointState};
 use crate::linear::LinearSystem;
 use crate::mesh::Mesh;
@@ -36,6 +36,9 @@ pub struct Model {
     pub gap_tolerance: f64,
     /// Dead nodal loads `(dof, force in N/mm)` at load factor 1 (see `Solver::load_factor`).
     pub loads: Vec<(usize, f64)>,
+    /// Sharp convex vertices of the obstacles `(obstacle, position)`, checked against the
+    /// boundary edges of `mesh.sets.boundary` so they cannot indent an edge between nodes.
+    pub vertices: Vec<(usize, [f64; 2])>,
 }
 
 /// Newton controls.
@@ -49,7 +52,15 @@ pub struct NewtonSettings {
     pub line_search: bool,
     /// Force scale (N/mm) below which the residual is measured absolutely.
     pub force_floor: f64,
+    /// Reuse the last LU factorisation while each iteration contracts the residual by at
+    /// least this factor (0: full Newton, a fresh factorisation every iteration). The
+    /// tangent is still assembled and the tolerance is unchanged; only the Jacobian of
+    /// the solve lags (modified Newton), refreshed as soon as the contraction is slower.
+    pub reuse_contraction: f64,
 }
+
+/// Iterations one factorisation may serve before it is refreshed regardless.
+const MAX_REUSE: usize = 8;
 
 /// Why an increment did not converge.
 #[derive(Clone, Debug, PartialEq)]
@@ -61,10 +72,11 @@ pub enum IncrementError {
         /// The offending determinant.
         det: f64,
     },
-    /// Residual not finite or growing without bound.
-    Diverged(f64),
-    /// Iteration limit with the given relative residual.
-    NotConverged(f64),
+    /// Residual not finite or growing without bound, with the node of the largest
+    /// residual at the last iterate.
+    Diverged(f64, Worst),
+    /// Iteration limit with the given relative residual and the node of the largest residual.
+    NotConverged(f64, Worst),
     /// The linear solve failed.
     Linear(String),
 }
@@ -75,9 +87,9 @@ impl std::fmt::Display for IncrementError {
             IncrementError::Inverted { element, det } => {
                 write!(f, "element {element} inverted (det F = {det:.3e})")
             }
-            IncrementError::Diverged(r) => write!(f, "Newton diverged (relative residual {r:.3e})"),
-            IncrementError::NotConverged(r) => {
-                write!(f, "Newton did not converge (relative residual {r:.3e})")
+            IncrementError::Diverged(r, w) => write!(f, "Newton diverged (relative residual {r:.3e}; {w})"),
+            IncrementError::NotConverged(r, w) => {
+                write!(f, "Newton did not converge (relative residual {r:.3e}; {w})")
             }
             IncrementError::Linear(m) => write!(f, "linear solve failed: {m}"),
         }
@@ -85,6 +97,37 @@ impl std::fmt::Display for IncrementError {
 }
 
 impl std::error::Error for IncrementError {}
+
+impl IncrementError {
+    /// The node of the largest residual, when the failure is Newton's.
+    pub fn worst(&self) -> Option<Worst> {
+        match self {
+            IncrementError::Diverged(_, w) | IncrementError::NotConverged(_, w) => Some(*w),
+            _ => None,
+        }
+    }
+}
+
+/// The node carrying the largest residual at a failed iterate.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Worst {
+    /// Node index.
+    pub node: usize,
+    /// Its current position at the failed iterate, mm.
+    pub position: [f64; 2],
+    /// Its residual force magnitude, N/mm.
+    pub force: f64,
+}
+
+impl std::fmt::Display for Worst {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "largest residual {:.3e} N/mm at node {} at [{:.4}, {:.4}] mm",
+            self.force, self.node, self.position[0], self.position[1]
+        )
+    }
+}
 
 /// What a converged increment reports.
 #[derive(Clone, Debug)]
@@ -119,6 +162,10 @@ pub struct Solver {
     linear: LinearSystem,
     elem_pos: Vec<usize>,
     node_pos: Vec<[usize; 4]>,
+    /// Boundary edges `(a, b)` of the counter-clockwise loop and their 4x4 value positions.
+    edges: Vec<([usize; 2], [usize; 16])>,
+    /// Depth up to which a vertex indents an edge: half the shortest reference edge, mm.
+    vertex_reach: f64,
     /// Converged nodal displacements `[2 node + dir]`, mm.
     pub u: Vec<f64>,
     /// Displacement of the last converged increment, mm.
@@ -140,6 +187,10 @@ pub struct Solver {
     pub load_factor: f64,
     /// Converged resultant force of each obstacle on the body, N/mm.
     pub contact_force: Vec<[f64; 2]>,
+    /// LU factorisations so far (at most one per Newton iteration).
+    pub factorisations: u64,
+    /// Whether the stored LU may serve the next solve, and how many solves it has served.
+    reuse: Option<usize>,
 }
 
 fn norm(v: impl Iterator<Item = f64>) -> f64 {
@@ -216,6 +267,30 @@ impl Solver {
                 p
             })
             .collect();
+        let boundary = &model.mesh.sets.boundary;
+        let edges = if model.vertices.is_empty() { 0 } else { boundary.len() };
+        let edges: Vec<([usize; 2], [usize; 16])> = (0..edges)
+            .map(|k| {
+                let ab = [boundary[k], boundary[(k + 1) % boundary.len()]];
+                let mut p = [NONE; 16];
+                for i in 0..4 {
+                    for j in 0..4 {
+                        let (r, s) = (eq[2 * ab[i / 2] + i % 2], eq[2 * ab[j / 2] + j % 2]);
+                        if r != NONE && s != NONE {
+                            p[4 * i + j] = linear.position(r, s).unwrap_or(NONE);
+                        }
+                    }
+                }
+                (ab, p)
+            })
+            .collect();
+        let vertex_reach = edges
+            .iter()
+            .map(|(ab, _)| {
+                let (a, b) = (model.mesh.nodes[ab[0]], model.mesh.nodes[ab[1]]);
+                0.5 * (a[0] - b[0]).hypot(a[1] - b[1])
+            })
+            .fold(f64::INFINITY, f64::min);
         let ne = model.mesh.cells.len();
         let consts = Constants::from(&model.material);
         Ok(Solver {
@@ -225,6 +300,8 @@ impl Solver {
             linear,
             elem_pos,
             node_pos,
+            edges,
+            vertex_reach,
             u: vec![0.0; ndof],
             last_increment: vec![0.0; ndof],
             states: vec![[PointState::default(); 4]; ne],
@@ -236,6 +313,8 @@ impl Solver {
             iterations: 0,
             load_factor: 0.0,
             contact_force: vec![[0.0; 2]; model.obstacles.len()],
+            factorisations: 0,
+            reuse: None,
             model,
         })
     }
@@ -348,6 +427,30 @@ impl Solver {
                 }
             }
         }
+        // Die vertices against the boundary edges (contact module header).
+        let reach = self.vertex_reach;
+        for &(o, v) in &self.model.vertices {
+            for (ab, pos) in &self.edges {
+                let x = ab.map(|n| [mesh.nodes[n][0] + u[2 * n], mesh.nodes[n][1] + u[2 * n + 1]]);
+                let Some((g, f, t)) = vertex_edge_penalty(v, x[0], x[1], self.model.penalty, reach) else {
+                    continue;
+                };
+                active += 1;
+                max_penetration = max_penetration.max(g);
+                for i in 0..4 {
+                    residual[2 * ab[i / 2] + i % 2] += f[i];
+                    contact[o][i % 2] -= f[i];
+                }
+                if tangent {
+                    let vals = self.linear.values_mut();
+                    for (k, &p) in pos.iter().enumerate() {
+                        if p != NONE {
+                            vals[p] += t[k / 4][k % 4];
+                        }
+                    }
+                }
+            }
+        }
         self.timers.add(stage::CONTACT, t1.elapsed().as_secs_f64());
         Ok(Evaluation { residual, internal_norm, outs: elems, max_penetration, active, contact })
     }
@@ -360,6 +463,22 @@ impl Solver {
         Ok(&mut self.linear)
     }
 
+    /// The node with the largest free residual at `u`.
+    fn worst(&self, u: &[f64], r: &[f64]) -> Worst {
+        let mut w = Worst::default();
+        for (n, x) in self.model.mesh.nodes.iter().enumerate() {
+            let f = (0..2)
+                .filter(|&i| self.eq[2 * n + i] != NONE)
+                .map(|i| r[2 * n + i].powi(2))
+                .sum::<f64>()
+                .sqrt();
+            if f > w.force || w.force.is_nan() {
+                w = Worst { node: n, position: [x[0] + u[2 * n], x[1] + u[2 * n + 1]], force: f };
+            }
+        }
+        w
+    }
+
     fn free_norm(&self, r: &[f64]) -> f64 {
         norm(r.iter().zip(&self.eq).filter(|(_, e)| **e != NONE).map(|(v, _)| *v))
     }
@@ -368,6 +487,19 @@ impl Solver {
     /// `model.constrained`). `predictor` scales the last increment's displacement as the
     /// starting guess of the free dofs (0: start from the converged state).
     pub fn increment(
+        &mut self,
+        prescribed: &[f64],
+        predictor: f64,
+        ctl: &NewtonSettings,
+    ) -> Result<IncrementReport, IncrementError> {
+        let out = self.try_increment(prescribed, predictor, ctl);
+        if out.is_err() {
+            self.reuse = None;
+        }
+        out
+    }
+
+    fn try_increment(
         &mut self,
         prescribed: &[f64],
         predictor: f64,
@@ -414,7 +546,9 @@ impl Solver {
                 }
             }
         }
-        self.solve_into(&mut rhs)?;
+        // The last increment's LU serves the predictor if that increment ended contracting.
+        let mut contracting = ctl.reuse_contraction > 0.0 && self.reuse.is_some();
+        self.solve_into(&mut rhs, contracting)?;
         let mut start = u.clone();
         for (d, &e) in self.eq.iter().enumerate() {
             start[d] += if e != NONE { rhs[e] } else { jump[d] };
@@ -433,19 +567,29 @@ impl Solver {
             }
         };
         let mut residuals = Vec::new();
-        for it in 0..=ctl.max_iterations {
+        // The iteration budget counts factorisations (full Newton iterations); solves on a
+        // reused LU are cheap and get up to three times as many in all.
+        let f0 = self.factorisations;
+        for it in 0.. {
             let rn = self.free_norm(&ev.residual);
             let scale = ev.internal_norm.max(ctl.force_floor);
             let rel = rn / scale;
             residuals.push(rel);
             if !rel.is_finite() || rel > 1e8 {
-                return Err(IncrementError::Diverged(rel));
+                return Err(IncrementError::Diverged(rel, self.worst(&u, &ev.residual)));
+            }
+            if let [.., prev, _] = residuals[..] {
+                contracting = rel <= ctl.reuse_contraction * prev;
             }
             if rel <= ctl.tolerance {
+                if !contracting {
+                    self.reuse = None;
+                }
                 return Ok(self.commit(u, ev, it + 1, residuals));
             }
-            if it == ctl.max_iterations {
-                return Err(IncrementError::NotConverged(rel));
+            let fresh = (self.factorisations - f0) as usize;
+            if fresh > ctl.max_iterations || it >= 3 * ctl.max_iterations {
+                return Err(IncrementError::NotConverged(rel, self.worst(&u, &ev.residual)));
             }
             // Solve K du = -r on the free dofs.
             for (d, &e) in self.eq.iter().enumerate() {
@@ -453,7 +597,7 @@ impl Solver {
                     rhs[e] = -ev.residual[d];
                 }
             }
-            self.solve_into(&mut rhs)?;
+            self.solve_into(&mut rhs, contracting)?;
             // Line search: halve the step while the residual grows (at most 3 times).
             let mut alpha = 1.0;
             let mut best: Option<(f64, Vec<f64>, Evaluation)> = None;
@@ -486,17 +630,30 @@ impl Solver {
                     u = trial;
                     ev = tev;
                 }
-                None => return Err(last_err.unwrap_or(IncrementError::Diverged(f64::NAN))),
+                None => {
+                    let w = self.worst(&u, &ev.residual);
+                    return Err(last_err.unwrap_or(IncrementError::Diverged(f64::NAN, w)));
+                }
             }
         }
-        Err(IncrementError::NotConverged(f64::NAN))
+        unreachable!("the Newton loop returns")
     }
 
-    /// Factorises the assembled tangent and solves in place (one Newton iteration).
-    fn solve_into(&mut self, rhs: &mut [f64]) -> Result<(), IncrementError> {
-        let tf = std::time::Instant::now();
-        self.linear.factorise().map_err(|e| IncrementError::Linear(e.0))?;
-        self.timers.add(stage::FACTORISATION, tf.elapsed().as_secs_f64());
+    /// Factorises the assembled tangent and solves in place (one Newton iteration); with
+    /// `reuse`, the stored LU serves instead if it is valid and has served fewer than
+    /// `MAX_REUSE` solves.
+    fn solve_into(&mut self, rhs: &mut [f64], reuse: bool) -> Result<(), IncrementError> {
+        match self.reuse {
+            Some(n) if reuse && n < MAX_REUSE => self.reuse = Some(n + 1),
+            _ => {
+                let tf = std::time::Instant::now();
+                self.reuse = None;
+                self.linear.factorise().map_err(|e| IncrementError::Linear(e.0))?;
+                self.timers.add(stage::FACTORISATION, tf.elapsed().as_secs_f64());
+                self.factorisations += 1;
+                self.reuse = Some(1);
+            }
+        }
         let ts = std::time::Instant::now();
         self.linear.solve(rhs).map_err(|e| IncrementError::Linear(e.0))?;
         self.timers.add(stage::SOLVE, ts.elapsed().as_secs_f64());

@@ -22,7 +22,13 @@ fn copper(h: f64) -> Material {
 
 /// Newton controls; `floor` (N/mm) is the force scale below which residuals are absolute.
 fn newton(tol: f64, floor: f64) -> NewtonSettings {
-    NewtonSettings { tolerance: tol, max_iterations: 25, line_search: true, force_floor: floor }
+    NewtonSettings {
+        tolerance: tol,
+        max_iterations: 25,
+        line_search: true,
+        force_floor: floor,
+        reuse_contraction: 0.0,
+    }
 }
 
 fn model(mesh: Mesh, mat: Material, element: Element, constrained: Vec<usize>) -> Model {
@@ -35,6 +41,7 @@ fn model(mesh: Mesh, mat: Material, element: Element, constrained: Vec<usize>) -
         penalty: 0.0,
         gap_tolerance: 0.0,
         loads: Vec::new(),
+        vertices: Vec::new(),
     }
 }
 
@@ -490,4 +497,133 @@ fn fem_ecap_psi0_sharp_corner_completes_or_fails_cleanly() {
         }
         Status::NotImplemented => panic!("FEM not implemented"),
     }
+}
+
+/// The psi45 case file with another die, hardening and a shorter stroke, validated like
+/// any user's case (the billet rests on the new die).
+fn variant(phi_deg: f64, psi_deg: f64, hardening: f64, stroke: f64) -> ecap_scene::Scene {
+    let mut f = resolve_case("fagan2012-psi45").unwrap().file;
+    f.die.channel_angle_deg = phi_deg;
+    f.die.outer_angle_deg = psi_deg;
+    f.material.hardening_modulus_mpa = hardening;
+    f.process.stroke_mm = stroke;
+    f.process.frames = Vec::new();
+    ecap_scene::validate::validate(&f, "issue11-variant").unwrap()
+}
+
+/// Runs `scene` at element size `h` with the case's other FEM settings.
+fn run_at(scene: &ecap_scene::Scene, h: f64, name: &str) -> ecap_scene::RunResult {
+    let mut settings = resolve_case("fagan2012-psi45").unwrap().fem_settings(ResolutionName::Coarse);
+    settings.element_mm = h;
+    ecap_fem::run(scene, &settings, name, &Quiet).unwrap()
+}
+
+/// Depth of the die's inner vertex (the origin) inside the billet's current boundary
+/// polygon, mm (<= 0: the vertex is outside the billet, it indents no edge).
+fn vertex_depth(r: &ecap_scene::RunResult) -> f64 {
+    let f = r.final_frame().unwrap();
+    let loop_: Vec<[f64; 2]> = r.surfaces.boundary.iter().map(|&n| f.points.position[n as usize]).collect();
+    let mut inside = false;
+    let mut dist = f64::INFINITY;
+    for k in 0..loop_.len() {
+        let (a, b) = (loop_[k], loop_[(k + 1) % loop_.len()]);
+        if (a[1] > 0.0) != (b[1] > 0.0) && 0.0 < a[0] + (b[0] - a[0]) * (0.0 - a[1]) / (b[1] - a[1]) {
+            inside = !inside;
+        }
+        let d = [b[0] - a[0], b[1] - a[1]];
+        let t = (-(a[0] * d[0] + a[1] * d[1]) / (d[0] * d[0] + d[1] * d[1])).clamp(0.0, 1.0);
+        dist = dist.min((a[0] + t * d[0]).hypot(a[1] + t * d[1]));
+    }
+    if inside { dist } else { -dist }
+}
+
+/// Issue #11: at 0.25 mm the sharp inner corner stalled psi45 at 2.4 mm of stroke (a node
+/// at the vertex, the normal jumping between the walls). With the blended vertex and the
+/// vertex-edge check the first 3 mm complete, no node is deeper in the die than the
+/// penetration limit, and the vertex indents the billet by less than the penalty's
+/// penetration scale (1 % of h at yield pressure; 5 % allowed).
+#[test]
+#[ignore = "about 3 min on 2 loaded cores; run by `--example fem_ladder` or with --ignored"]
+fn issue11_sharp_inner_corner_quarter_mm_passes_the_old_stall() {
+    let case = resolve_case("fagan2012-psi45").unwrap();
+    let mut scene = case.scene.clone();
+    scene.stroke = 3.0;
+    let r = run_at(&scene, 0.25, "issue11-corner");
+    assert_eq!(r.status, Status::Completed, "{}", r.reason);
+    assert!(finite_frames(&r));
+    let f = r.final_frame().unwrap();
+    assert!(f.points.position.iter().all(|p| scene.die.distance(*p) < 0.25 * 0.25));
+    let depth = vertex_depth(&r);
+    assert!(depth < 0.05 * 0.25, "the vertex indents the billet by {depth:.4} mm");
+}
+
+/// Issue #11: a sharp-corner run that fails names the node, its position, the walls and
+/// the stroke; and the vertex-edge contact keeps the coarse psi = 0 die's vertex out of
+/// the billet (the coarse mesh has the largest edges for the vertex to indent).
+#[test]
+fn issue11_sharp_corner_vertex_stays_out_of_the_billet_coarse() {
+    let case = resolve_case("fagan2012-psi0").unwrap();
+    let mut scene = case.scene.clone();
+    scene.stroke = 12.0;
+    let r = run_at(&scene, 1.25, "issue11-psi0");
+    assert_eq!(r.status, Status::Completed, "{}", r.reason);
+    let depth = vertex_depth(&r);
+    assert!(depth < 0.05 * 1.25, "the vertex indents the billet by {depth:.4} mm");
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(6))]
+
+    /// Issue #11: every valid die completes (phi in [60, 150] deg, psi in [0, 180 - phi],
+    /// perfectly plastic or H = 4.65 sigma_y0), coarse mesh W/6, stroke 12 mm (the head
+    /// past the corner).
+    #[test]
+    fn issue11_random_dies_complete(phi in 60.0f64..150.0, psi_frac in 0.0f64..1.0, hard in proptest::bool::ANY) {
+        let psi = psi_frac * (180.0 - phi);
+        let h_mod = if hard { 4.65 * 400.0 } else { 0.0 };
+        let scene = variant(phi, psi, h_mod, 12.0);
+        let r = run_at(&scene, scene.billet_width / 6.0, "issue11-random");
+        proptest::prop_assert_eq!(r.status, Status::Completed, "phi {} psi {} H {}: {}", phi, psi, h_mod, r.reason);
+        proptest::prop_assert!(finite_frames(&r));
+    }
+}
+
+/// Results do not depend on the thread count: the same psi45 run (2 mm, 4 mm stroke) and a
+/// 17k-dof solve (above the parallel-LU threshold) in pools of 1 and 2 threads are
+/// bitwise equal.
+#[test]
+fn fem_results_independent_of_thread_count() {
+    let case = resolve_case("fagan2012-psi45").unwrap();
+    let mut scene = case.scene.clone();
+    scene.stroke = 4.0;
+    let pool = |n: usize| rayon::ThreadPoolBuilder::new().num_threads(n).build().unwrap();
+    let runs: Vec<_> = [1, 2].iter().map(|&n| pool(n).install(|| run_at(&scene, 2.0, "threads"))).collect();
+    let bits = |r: &ecap_scene::RunResult| {
+        let f = r.final_frame().unwrap();
+        let mut v: Vec<u64> = r.history.iter().map(|h| h.force_n_per_mm.to_bits()).collect();
+        v.extend(f.points.position.iter().flat_map(|p| [p[0].to_bits(), p[1].to_bits()]));
+        v
+    };
+    assert_eq!(runs[0].cost.iterations, runs[1].cost.iterations);
+    assert!(bits(&runs[0]) == bits(&runs[1]), "the ECAP run differs between 1 and 2 threads");
+    let solve = |n: usize| {
+        pool(n).install(|| {
+            let mesh = Mesh::rectangle([0.0, 0.0], 12.0, 24.0, 60, 140);
+            let top = mesh.sets.top.clone();
+            let bottom = mesh.sets.bottom.clone();
+            let constrained: Vec<usize> = bottom
+                .iter()
+                .flat_map(|&n| [2 * n, 2 * n + 1])
+                .chain(top.iter().map(|&n| 2 * n + 1))
+                .collect();
+            let nb = 2 * bottom.len();
+            let mut s = Solver::new(model(mesh, copper(0.0), Element::Q4Fbar, constrained)).unwrap();
+            assert!(s.free_dofs() >= ecap_fem::linear::PARALLEL_DOFS);
+            let mut prescribed = vec![0.0; nb];
+            prescribed.extend(top.iter().map(|_| -0.05));
+            s.increment(&prescribed, 0.0, &newton(1e-8, 1.0)).unwrap();
+            s.u.iter().map(|v| v.to_bits()).collect::<Vec<u64>>()
+        })
+    };
+    assert!(solve(1) == solve(2), "the parallel LU differs between 1 and 2 threads");
 }
