@@ -22,7 +22,22 @@
 //! It equals the exact distance wherever `|d_entry - d_exit| >= l`, so it changes the
 //! contact law only in a strip of width `l` about the bisector within reach of the vertex,
 //! where the zero level set moves into the die by at most `l / 4` (the die stays sharp: the
-//! scene and the SPH see the same vertex). The rest of the die uses `Die::query` unchanged.
+//! scene and the SPH see the same vertex). The rest of the die uses `Die::query`'s distance
+//! and closest point, with the normal taken from the wall the closest point lies on
+//! (`(p - q) / d` loses digits as `d -> 0`: at 1e-7 mm from the wall its tangential part is
+//! 1e-8 of a wall node's force, a residual floor just above the Newton tolerance).
+//!
+//! **The vertex against the billet's edges** ([`vertex_edge_penalty`]). Node-to-surface
+//! contact cannot stop the die's vertex from cutting into the billet between two boundary
+//! nodes, which crushes the corner element (inverted elements at 0.25 mm). The vertex is
+//! therefore also a contact point against the billet's boundary edges: gap
+//! `g = cross(a - v, b - v) / |b - a|` (the depth of `v` inside the edge `a -> b` of the
+//! counter-clockwise boundary), penalty `k g` on the edge's nodes while the vertex projects
+//! onto the edge and is less than half an element deep. The ECAP run does not use it:
+//! with straight edges a mesh can wrap a sharp vertex only with a node on it, so the
+//! check and the node-to-surface law together lock the corner as each node passes the
+//! vertex (inverted corner elements at 1.25 and 0.625 mm). The blended vertex alone lets
+//! the vertex cut an edge by at most the nodes' penetration plus the edge's sag.
 
 use ecap_scene::vec2::{dot, norm, sub};
 use ecap_scene::{Die, Vec2, WallQuery};
@@ -72,6 +87,8 @@ pub struct DieContact {
     n_entry: Vec2,
     /// Normal of the exit channel's inner wall, into the die.
     n_exit: Vec2,
+    /// Radius of the outer arc, mm.
+    arc_radius: f64,
 }
 
 impl DieContact {
@@ -79,12 +96,41 @@ impl DieContact {
     pub fn new(die: Die, blend: f64) -> Self {
         let c = die.exit_cross();
         let blend = if die.r_inner > 0.0 { 0.0 } else { blend.max(0.0) };
-        DieContact { n_entry: [1.0, 0.0], n_exit: [-c[0], -c[1]], die, blend }
+        let arc_radius = die.geometry().arc_radius_mm;
+        DieContact { n_entry: [1.0, 0.0], n_exit: [-c[0], -c[1]], arc_radius, die, blend }
     }
 
     /// The blend length in mm.
     pub fn blend(&self) -> f64 {
         self.blend
+    }
+
+    /// The normal into the die of the straight wall or arc through `q`, `None` at a
+    /// vertex where two pieces meet at an angle.
+    fn wall_normal(&self, q: Vec2) -> Option<Vec2> {
+        let w = self.die.width;
+        let tol = 1e-9 * w;
+        let (e, c) = (self.die.exit_axis(), self.die.exit_cross());
+        let (along, across) = (dot(q, e), dot(q, c));
+        let mut normals: Vec<Vec2> = Vec::with_capacity(2);
+        if q[0].abs() < tol && q[1] >= -tol {
+            normals.push([1.0, 0.0]);
+        }
+        if (q[0] + w).abs() < tol {
+            normals.push([-1.0, 0.0]);
+        }
+        if across.abs() < tol && along >= -tol {
+            normals.push([-c[0], -c[1]]);
+        }
+        if (across - w).abs() < tol {
+            normals.push(c);
+        }
+        let r = self.arc_radius;
+        if self.die.psi > 0.0 && normals.is_empty() && (norm(q) - r).abs() < tol {
+            normals.push([q[0] / r, q[1] / r]);
+        }
+        let first = *normals.first()?;
+        normals.iter().all(|n| dot(*n, first) > 1.0 - 1e-9).then_some(first)
     }
 
     /// Depths below the two inner walls (the vertex is the origin) and the blend weight,
@@ -106,7 +152,11 @@ impl DieContact {
 impl Obstacle for DieContact {
     fn query(&self, p: Vec2) -> WallQuery {
         let Some((a, b, s)) = self.vertex_zone(p) else {
-            return self.die.query(p);
+            let mut q = self.die.query(p);
+            if let Some(n) = self.wall_normal(q.closest) {
+                q.normal = n;
+            }
+            return q;
         };
         // Smooth minimum of the two depths and its gradient (module header).
         let g = s * a + (1.0 - s) * b - self.blend * s * (1.0 - s);

@@ -13,16 +13,17 @@ use ecap_scene::{
 };
 use std::time::Instant;
 
-/// Growth factor of the increment after a fast (<= 4 iterations) convergence.
+/// Growth factor of the increment after a fast (<= 6 solves) convergence.
 const GROWTH: f64 = 1.5;
-/// Growth factor after a moderate (<= 8 iterations) convergence: recovery after cut-backs.
+/// Growth factor after a moderate (<= 12 solves) convergence: recovery after cut-backs.
 const RECOVERY: f64 = 1.2;
 /// Blend length of the sharp inner vertex in the contact law, as a fraction of the element
 /// size (contact module header; the issue allows at most h/10).
 const VERTEX_BLEND_RATIO: f64 = 0.1;
-/// Modified Newton: the LU is reused while each iteration cuts the residual by this factor
-/// (measured on fagan2012-psi45: see `examples/fem_ladder.rs`).
-const REUSE_CONTRACTION: f64 = 0.25;
+/// Modified Newton off (0): reusing the LU while each iteration cut the residual 4x saved
+/// 10 % of psi45 0.5 mm over 3 mm but stalled psi45 0.625 mm at 9.4 mm of stroke (Newton
+/// stagnating at the floor), so the ECAP run refactorises every iteration.
+const REUSE_CONTRACTION: f64 = 0.0;
 /// Increment floor as a fraction of the largest increment: the only place a run fails.
 const FLOOR_RATIO: f64 = 1e-6;
 
@@ -81,8 +82,9 @@ pub fn run(
         penalty: settings.penalty * scene.material.youngs_modulus / h,
         gap_tolerance: 1e-6 * h,
         loads: Vec::new(),
-        // The sharp inner vertex against the billet's boundary edges (contact module header).
-        vertices: if scene.die.r_inner > 0.0 { Vec::new() } else { vec![(0, [0.0, 0.0])] },
+        // Not the vertex-edge check: it over-constrains a mesh wrapping the sharp vertex
+        // (contact module header).
+        vertices: Vec::new(),
     };
     let mut solver = Solver::new(model)?;
     let ctl = NewtonSettings {
@@ -144,9 +146,9 @@ pub fn run(
                 s = target;
                 last_step = ds;
                 cutbacks = 0;
-                if rep.iterations <= 4 {
+                if rep.iterations <= 6 {
                     step = (step * GROWTH).min(max_step);
-                } else if rep.iterations <= 8 {
+                } else if rep.iterations <= 12 {
                     step = (step * RECOVERY).min(max_step);
                 }
                 if next_frame < frame_strokes.len() && (s - frame_strokes[next_frame]).abs() <= tol_s {
