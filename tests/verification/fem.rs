@@ -541,7 +541,7 @@ fn vertex_depth(r: &ecap_scene::RunResult) -> f64 {
 /// at the vertex, the normal jumping between the walls). With the blended vertex and the
 /// first 3 mm complete and no node is deeper in the die than the penetration limit.
 #[test]
-#[ignore = "about 3 min on 2 loaded cores; run by `--example fem_ladder` or with --ignored"]
+#[ignore = "0.25 mm over 3 mm: over 10 min on 2 shared cores; run with --ignored or `fem_ladder fagan2012-psi45 0.25 3`"]
 fn issue11_sharp_inner_corner_quarter_mm_passes_the_old_stall() {
     let case = resolve_case("fagan2012-psi45").unwrap();
     let mut scene = case.scene.clone();
