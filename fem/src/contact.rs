@@ -22,10 +22,15 @@
 //! It equals the exact distance wherever `|d_entry - d_exit| >= l`, so it changes the
 //! contact law only in a strip of width `l` about the bisector within reach of the vertex,
 //! where the zero level set moves into the die by at most `l / 4` (the die stays sharp: the
-//! scene and the SPH see the same vertex). The rest of the die uses `Die::query`'s distance
+//! scene and the SPH see the same vertex). The ECAP run leaves the blend off
+//! (`ecap::VERTEX_BLEND_RATIO`): what stalled at the vertex was the two faults below, and
+//! with them fixed the sharp `min` converges while a node in the blend strip stalled
+//! other dies. The rest of the die uses `Die::query`'s distance
 //! and closest point, with the normal taken from the wall the closest point lies on
 //! (`(p - q) / d` loses digits as `d -> 0`: at 1e-7 mm from the wall its tangential part is
-//! 1e-8 of a wall node's force, a residual floor just above the Newton tolerance).
+//! 1e-8 of a wall node's force, a residual floor just above the Newton tolerance that
+//! drove psi45 at 0.25 mm to the increment floor), and the penalty's continuous onset
+//! below.
 //!
 //! **The vertex against the billet's edges** ([`vertex_edge_penalty`]). Node-to-surface
 //! contact cannot stop the die's vertex from cutting into the billet between two boundary

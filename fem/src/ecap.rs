@@ -18,8 +18,11 @@ const GROWTH: f64 = 1.5;
 /// Growth factor after a moderate (<= 12 solves) convergence: recovery after cut-backs.
 const RECOVERY: f64 = 1.2;
 /// Blend length of the sharp inner vertex in the contact law, as a fraction of the element
-/// size (contact module header; the issue allows at most h/10).
-const VERTEX_BLEND_RATIO: f64 = 0.1;
+/// size (contact module header). Off: with the wall normals and the continuous penalty
+/// onset, psi45 at 0.25 mm passes the old 2.4 mm stall without it, while a blend of h/10
+/// stalled psi0-hardening at 1 mm (3.5 mm of stroke) and a phi = 99 deg die at W/6 with a
+/// node sitting in the blend strip.
+const VERTEX_BLEND_RATIO: f64 = 0.0;
 /// Modified Newton off (0): reusing the LU while each iteration cut the residual 4x saved
 /// 10 % of psi45 0.5 mm over 3 mm but stalled psi45 0.625 mm at 9.4 mm of stroke (Newton
 /// stagnating at the floor), so the ECAP run refactorises every iteration.

@@ -577,7 +577,7 @@ proptest::proptest! {
     /// perfectly plastic or H = 4.65 sigma_y0), coarse mesh W/6, stroke 12 mm (the head
     /// past the corner).
     #[test]
-    #[ignore = "open: phi 99.15, psi 54.27, H 4.65 sigma_y0 at W/6 fails at 9.1 mm (Newton stagnates at 5.6e-8 with the billet's corner node on the outer wall); see the FEM report"]
+    #[ignore = "open: phi 60, psi 0, H 0 at W/6 fails at 1.67 mm (leading-face element inverted at the increment floor); see the FEM report"]
     fn issue11_random_dies_complete(phi in 60.0f64..150.0, psi_frac in 0.0f64..1.0, hard in proptest::bool::ANY) {
         let psi = psi_frac * (180.0 - phi);
         let h_mod = if hard { 4.65 * 400.0 } else { 0.0 };
