@@ -9,12 +9,13 @@
 use crate::reproduce_figures::{MapGridFigure, MapPanel, Scale, render_png};
 use crate::runner::{RunOptions, run_method};
 use anyhow::{Context, Result};
-use ecap_compare::abcd::band_weights;
+use ecap_compare::dead_metal::{CornerStats, SLOW, corner_stats};
+use ecap_compare::energy_balance::{band_work, history_rates};
 use ecap_compare::field::{FieldSampler, sample_on_grid};
 use ecap_compare::figures::{ForceChart, ForceLine, viridis};
+use ecap_compare::material_rows::material_rows;
 use ecap_compare::metrics::contact_tolerance_mm;
 use ecap_compare::summary::{Comparison, compare_runs};
-use ecap_scene::case::Band;
 use ecap_scene::iwahashi1996::{
     alkorta_strain, iwahashi_shear, iwahashi_strain, shear_angle, slip_line_pressure,
 };
@@ -253,91 +254,6 @@ pub fn frame_at(r: &RunResult, fraction: f64) -> Option<&Frame> {
         .iter()
         .filter(|f| (f.stroke_fraction - fraction).abs() <= 0.005 && !f.points.is_empty())
         .min_by(|a, b| (a.stroke_fraction - fraction).abs().total_cmp(&(b.stroke_fraction - fraction).abs()))
-}
-
-/// Volume-weighted band means of the PEEQ and of the plastic work density
-/// `w_p = sigma_y0 eps + H eps² / 2` (MPa) over the material initially `band` above the
-/// lower face at `lower_y` (the ABCD band of SPEC §5.3).
-pub fn band_work(frame: &Frame, band: Band, lower_y: f64, sigma_y0: f64, h: f64) -> Option<(f64, f64)> {
-    let eps = &frame.points.eps_p;
-    let (mut sv, mut se, mut sw) = (0.0, 0.0, 0.0);
-    for (i, v) in band_weights(frame, band, lower_y) {
-        let e = eps[i];
-        sv += v;
-        se += v * e;
-        sw += v * (sigma_y0 * e + 0.5 * h * e * e);
-    }
-    (sv > 0.0).then(|| (se / sv, sw / sv))
-}
-
-/// Plastic and external work per piston travel over the second half of the stroke, N/mm
-/// (from the energy history): `(ΔW_p / Δu, ΔW_ext / Δu)`.
-pub fn history_rates(r: &RunResult) -> Option<(f64, f64)> {
-    let half = 0.5 * r.stroke_mm;
-    let a = r.history.iter().find(|s| s.stroke_mm >= half)?;
-    let b = r.history.last()?;
-    let du = b.stroke_mm - a.stroke_mm;
-    (du > 0.45 * r.stroke_mm)
-        .then(|| ((b.plastic_work - a.plastic_work) / du, (b.external_work - a.external_work) / du))
-}
-
-/// The outer-corner square `[-W, -W/2]²` of a sharp die and what the billet does there.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct CornerStats {
-    /// Stroke of the frame, mm.
-    pub stroke_mm: f64,
-    /// Fraction of the stroke.
-    pub fraction: f64,
-    /// Billet area inside the square, mm² (point volumes).
-    pub material_mm2: f64,
-    /// Area of that material moving slower than `slow` × the piston speed, mm².
-    pub slow_mm2: f64,
-    /// Volume-weighted mean speed of that material over the piston speed.
-    pub mean_speed: f64,
-    /// Corner-gap area (SPEC §5.5) in this frame, mm² (0 when the billet fills the corner).
-    pub gap_mm2: f64,
-}
-
-/// Threshold of "barely moves": speed below this fraction of the piston speed.
-pub const SLOW: f64 = 0.05;
-
-/// [`CornerStats`] of one frame.
-pub fn corner_stats(r: &RunResult, f: &Frame, case: &Case) -> CornerStats {
-    let w = case.scene.die.width;
-    let vp = case.scene.piston_speed;
-    let p = &f.points;
-    let use_vol = p.volume.len() == p.len();
-    let (mut area, mut slow, mut sv) = (0.0, 0.0, 0.0);
-    for i in 0..p.len() {
-        let x = p.position[i];
-        if !(x[0] <= -0.5 * w && x[1] <= -0.5 * w && x[0] >= -w - 0.5 && x[1] >= -w - 0.5) {
-            continue;
-        }
-        let v = if use_vol { p.volume[i].max(0.0) } else { 0.0 };
-        let s = p.velocity.get(i).map_or(f64::NAN, |u| (u[0] * u[0] + u[1] * u[1]).sqrt() / vp);
-        area += v;
-        sv += v * s;
-        if s < SLOW {
-            slow += v;
-        }
-    }
-    // The corner metrics' own surface (SPH: particle centres moved out by dx/2).
-    let boundary = ecap_compare::outline::boundary(f, &r.surfaces);
-    let surface = ecap_compare::metrics::material_surface(r, &boundary);
-    let gap = if surface.len() >= 3 {
-        ecap_compare::effective_angle::corner_contact(&surface, &case.scene.die, contact_tolerance_mm(r))
-            .map_or(0.0, |c| ecap_compare::effective_angle::corner_gap_area(&c, &case.scene.die))
-    } else {
-        0.0
-    };
-    CornerStats {
-        stroke_mm: f.stroke_mm,
-        fraction: f.stroke_fraction,
-        material_mm2: area,
-        slow_mm2: slow,
-        mean_speed: if area > 0.0 { sv / area } else { f64::NAN },
-        gap_mm2: gap,
-    }
 }
 
 /// Per method of one case: the numbers the report needs beyond `MethodMetrics`.
@@ -1019,25 +935,6 @@ fn strain_grid<'d>(
     }
 }
 
-/// Rows of material points that were horizontal lines `step` mm apart in the reference
-/// state: `(height above the lower face, current positions ordered by reference x)`.
-fn material_rows(frame: &Frame, lower_y: f64, step: f64, res: f64, max_h: f64) -> Vec<(f64, Vec<Vec2>)> {
-    let p = &frame.points;
-    let hs: Vec<f64> = p.reference.iter().map(|r| r[1] - lower_y).collect();
-    let mut out = Vec::new();
-    let mut target = step;
-    while target < max_h {
-        let best = hs.iter().copied().min_by(|a, b| (a - target).abs().total_cmp(&(b - target).abs()));
-        if let Some(hb) = best.filter(|hb| (hb - target).abs() <= 0.5 * res) {
-            let mut idx: Vec<usize> = (0..hs.len()).filter(|&i| (hs[i] - hb).abs() < 0.25 * res).collect();
-            idx.sort_by(|&a, &b| p.reference[a][0].total_cmp(&p.reference[b][0]));
-            out.push((hb, idx.iter().map(|&i| p.position[i]).collect()));
-        }
-        target += step;
-    }
-    out
-}
-
 fn thin(points: Vec<(f64, f64)>, max: usize) -> Vec<(f64, f64)> {
     let k = points.len().div_ceil(max.max(1)).max(1);
     points.into_iter().step_by(k).collect()
@@ -1430,8 +1327,20 @@ fn front_md(md: &mut String, ctx: &Ctx) {
         place(paper::TIP_SPH_MM, &ctx.psi45.cmp.sph)
     );
     let fbar = apex(&ctx.psi45.cmp.fem);
-    let q4 = ctx.q4.as_ref().and_then(|q| apex(&q.metrics));
+    let q4 = ctx.q4.as_ref().filter(|q| q.run.status == Status::Completed).and_then(|q| apex(&q.metrics));
+    let q4_failed = ctx.q4.as_ref().filter(|q| q.run.status != Status::Completed);
     let verdict = match (fbar, q4) {
+        _ if q4_failed.is_some() => {
+            let q = q4_failed.expect("checked");
+            format!(
+                "The plain-Q4 FEM run {} at {:.2} of {:.0} mm ({}), so it cannot test the locking hypothesis here: \
+                 its column above is its last state, not the end of the stroke",
+                q.run.status.describe(),
+                q.run.stroke_reached_mm,
+                q.run.stroke_mm,
+                q.run.reason
+            )
+        }
         (Some(a), Some(b)) if b > a + 0.1 => format!(
             "The plain Q4 element, which locks in isochoric plastic flow, puts the foremost point {b:.2} W above \
              the exit floor where F-bar puts it at {a:.2} W: the locking element moves the front's apex towards \

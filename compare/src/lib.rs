@@ -5,14 +5,17 @@
 //! [`summary::compare_runs`] (metrics without files) and [`vtk::write_vtu`] (one frame for
 //! ParaView). One module per metric: [`tip_height`] (on the material's [`surface`]),
 //! [`front_distance`], [`field`], [`abcd`],
-//! [`effective_angle`] (psi_eff, circle fit, corner gap), [`shear_angle`], [`homogeneity`];
+//! [`effective_angle`] (psi_eff, circle fit, corner gap), [`shear_angle`], [`homogeneity`],
+//! [`energy_balance`], [`dead_metal`], [`material_rows`], [`convergence`] (GCI of a sweep);
 //! the mean force is `ecap_scene::result::mean_force`. The report folder and `summary.json`
 //! are documented in `compare/README.md`.
 
 pub mod abcd;
 pub mod atomic;
 pub mod convergence;
+pub mod dead_metal;
 pub mod effective_angle;
+pub mod energy_balance;
 pub mod error;
 pub mod field;
 pub mod figures;
@@ -20,6 +23,7 @@ pub mod front_distance;
 pub mod gate;
 pub mod geometry;
 pub mod homogeneity;
+pub mod material_rows;
 pub mod metrics;
 pub mod outline;
 pub mod report;

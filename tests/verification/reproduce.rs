@@ -2,7 +2,9 @@
 //! band's plastic work density (energy balance), the corner's slow-material area, and the
 //! work rates from an energy history.
 
-use ecap_bench::reproduce::{SLOW, band_work, corner_stats, frame_at, history_rates};
+use ecap_bench::reproduce::frame_at;
+use ecap_compare::dead_metal::{SLOW, corner_stats};
+use ecap_compare::energy_balance::{band_work, history_rates};
 use ecap_scene::case::Band;
 use ecap_scene::{
     Cost, Discretisation, Frame, HistorySample, Method, Points, RunResult, Status, Surfaces, resolve_case,
