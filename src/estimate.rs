@@ -3,8 +3,9 @@
 
 use ecap_scene::{Case, Method};
 
-/// SPH particle-steps per second per thread (whole paper-resolution runs: 2.2 M/s on 2 threads).
-pub const SPH_RATE_PER_THREAD: f64 = 1.1e6;
+/// SPH particle-steps per second per thread (predictor–corrector with the symmetric pair pass:
+/// 2.1 M per CPU-second on the coarse case, single thread).
+pub const SPH_RATE_PER_THREAD: f64 = 2.0e6;
 /// FEM wall time at the calibration size (psi = 45°, 0.5 mm, 3,000 elements: 41 s on 2 threads).
 pub const FEM_REFERENCE_S: f64 = 41.0;
 /// Elements of the FEM calibration run.
