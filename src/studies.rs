@@ -257,23 +257,19 @@ pub fn sweep(
                 error_vs_reference: err_r,
             });
         }
-        for (key, _) in HEADLINE_METRICS.iter().filter(|(k, _)| *k != "field_l2_vs_finest") {
-            let pts: Vec<(f64, f64)> = idx
-                .iter()
+        // `(h, value)` of `key` over the completed rungs of this method.
+        let rungs_of = |key: &str| -> Vec<(f64, f64)> {
+            idx.iter()
                 .zip(&heads)
                 .filter(|(i, _)| results[**i].status == Status::Completed)
                 .filter_map(|(i, h)| Some((plan[*i].1, h.get(key)?)))
-                .collect();
-            orders.push(Order { method: *method, metric: key.to_string(), fit: richardson(&pts) });
+                .collect()
+        };
+        for (key, _) in HEADLINE_METRICS.iter().filter(|(k, _)| *k != "field_l2_vs_finest") {
+            orders.push(Order { method: *method, metric: key.to_string(), fit: richardson(&rungs_of(key)) });
         }
         for key in ESTIMATED_METRICS {
-            let pts: Vec<(f64, f64)> = idx
-                .iter()
-                .zip(&heads)
-                .filter(|(i, _)| results[**i].status == Status::Completed)
-                .filter_map(|(i, h)| Some((plan[*i].1, h.get(key)?)))
-                .collect();
-            if let Some(e) = grid_convergence(&pts) {
+            if let Some(e) = grid_convergence(&rungs_of(key)) {
                 estimates.estimates.entry(method.name().to_string()).or_default().insert(key.to_string(), e);
             }
         }

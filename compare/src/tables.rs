@@ -94,9 +94,18 @@ pub fn write_force(path: &Path, runs: &[&RunResult]) -> Result<(), CompareError>
 /// `leading_face.csv`: method, point order along the face (outer to inner), x, y in the
 /// final frame.
 pub fn write_leading_faces(path: &Path, ms: &[&MethodMetrics]) -> Result<(), CompareError> {
+    write_polylines(path, ms, |m| &m.leading_face)
+}
+
+/// One row per point of each method's polyline `line(m)`: method, index, x, y.
+fn write_polylines(
+    path: &Path,
+    ms: &[&MethodMetrics],
+    line: impl Fn(&MethodMetrics) -> &[ecap_scene::Vec2],
+) -> Result<(), CompareError> {
     csv_bytes(path, &["method", "index", "x_mm", "y_mm"], |w| {
         for m in ms {
-            for (i, p) in m.leading_face.iter().enumerate() {
+            for (i, p) in line(m).iter().enumerate() {
                 w.write_record([
                     m.method.name().to_string(),
                     i.to_string(),
@@ -112,19 +121,7 @@ pub fn write_leading_faces(path: &Path, ms: &[&MethodMetrics]) -> Result<(), Com
 /// `surface.csv`: method, point order along the material's surface (a closed
 /// counter-clockwise loop), x, y in the final frame.
 pub fn write_surfaces(path: &Path, ms: &[&MethodMetrics]) -> Result<(), CompareError> {
-    csv_bytes(path, &["method", "index", "x_mm", "y_mm"], |w| {
-        for m in ms {
-            for (i, p) in m.surface.iter().enumerate() {
-                w.write_record([
-                    m.method.name().to_string(),
-                    i.to_string(),
-                    p[0].to_string(),
-                    p[1].to_string(),
-                ])?;
-            }
-        }
-        Ok(())
-    })
+    write_polylines(path, ms, |m| &m.surface)
 }
 
 /// `tip_height_vs_stroke.csv`: method, stroke, tip height, foremost point (empty before
