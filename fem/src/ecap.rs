@@ -27,7 +27,10 @@ const VERTEX_BLEND_RATIO: f64 = 0.0;
 /// 10 % of psi45 0.5 mm over 3 mm but stalled psi45 0.625 mm at 9.4 mm of stroke (Newton
 /// stagnating at the floor), so the ECAP run refactorises every iteration.
 const REUSE_CONTRACTION: f64 = 0.0;
-/// Increment floor as a fraction of the largest increment: the only place a run fails.
+/// Attempts (increments and cut-backs) allowed without advancing one largest increment.
+const STALL_ATTEMPTS: usize = 400;
+
+/// Increment floor as a fraction of the largest increment.
 const FLOOR_RATIO: f64 = 1e-6;
 
 fn validate(settings: &FemSettings, scene: &Scene) -> Result<(), FemError> {
@@ -113,7 +116,21 @@ pub fn run(
     let mut increments = 0u64;
     let mut failure: Option<String> = None;
     let tol_s = 1e-9 * stroke;
+    // Stall guard: attempts (solved or cut back) since the stroke last advanced by a whole
+    // largest increment; a recovery from the floor needs ≈ 35 growing successes.
+    let (mut anchor, mut attempts) = (0.0, 0usize);
     while s < stroke - tol_s {
+        attempts += 1;
+        if s - anchor >= max_step {
+            (anchor, attempts) = (s, 0);
+        } else if attempts > STALL_ATTEMPTS {
+            failure = Some(format!(
+                "stalled at stroke {s:.4} mm: {STALL_ATTEMPTS} increments and cut-backs advanced it by only \
+                 {:.3e} mm (less than one {max_step:.3e} mm increment)",
+                s - anchor
+            ));
+            break;
+        }
         let target = (s + step).min(frame_strokes.get(next_frame).copied().unwrap_or(stroke)).min(stroke);
         let ds = target - s;
         let prescribed = vec![-target; constrained.len()];
