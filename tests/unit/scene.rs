@@ -438,19 +438,14 @@ fn issue12_an_old_tip_tolerance_is_rejected_with_a_pointer_to_tip_depth_w() {
             assert!(msg.contains(n), "`{new}`: {msg}");
         }
     }
-    let msg = error(&with(
-        "tip_height_rel_tolerance = 0.25",
-        "tip_height_rel_tolerance = 0.25\nfront_distance_w = -0.01",
-    ));
+    let msg = error(&with("front_distance_w = 0.03", "front_distance_w = -0.01"));
     assert!(msg.contains("gate.front_distance_w"), "{msg}");
-    // The bundled case states the default depth, 0.1 W = 1.25 mm; a front-distance gate is optional.
+    // The bundled case states the default depth, 0.1 W = 1.25 mm, and gates on the front too;
+    // the front-distance gate is optional.
     let c = Case::parse(GOOD, "good.toml").expect("valid");
     assert_eq!(c.tip_depth_w(), 0.1);
     assert!((c.tip_depth_mm() - 1.25).abs() < 1e-12);
-    let c = Case::parse(
-        &with("tip_height_rel_tolerance = 0.25", "tip_height_rel_tolerance = 0.25\nfront_distance_w = 0.02"),
-        "g.toml",
-    )
-    .expect("valid");
-    assert_eq!(c.file.gate.front_distance_w, Some(0.02));
+    assert_eq!(c.file.gate.front_distance_w, Some(0.03));
+    let c = Case::parse(&with("front_distance_w = 0.03\n", ""), "g.toml").expect("valid");
+    assert_eq!(c.file.gate.front_distance_w, None);
 }
