@@ -1253,17 +1253,9 @@ fn case_label(c: &CaseRuns) -> String {
 /// Section 1's front: the profile of both methods and the plain-Q4 FEM, the front distance,
 /// and what the evidence says about the paper's larger tips (issue 12, part 6).
 fn front_md(md: &mut String, ctx: &Ctx) {
-    let w = ctx.psi45.case.scene.die.width;
     let die = &ctx.psi45.case.scene.die;
-    // Height of the foremost point above the exit floor, in W (the outline's vertex of largest s).
-    let apex = |m: &ecap_compare::metrics::MethodMetrics| {
-        let e = die.exit_axis();
-        let n = die.exit_cross();
-        m.surface
-            .iter()
-            .max_by(|a, b| (a[0] * e[0] + a[1] * e[1]).total_cmp(&(b[0] * e[0] + b[1] * e[1])))
-            .map(|p| (w - (p[0] * n[0] + p[1] * n[1])) / w)
-    };
+    let apex =
+        |m: &ecap_compare::metrics::MethodMetrics| ecap_compare::tip_height::apex_height_w(&m.surface, die);
     let mut cols: Vec<(String, &ecap_compare::metrics::MethodMetrics)> = vec![
         (format!("SPH ({} mm)", ctx.psi45.sph.resolution_mm), &ctx.psi45.cmp.sph),
         (format!("FEM F-bar ({} mm)", ctx.psi45.fem.resolution_mm), &ctx.psi45.cmp.fem),
@@ -1304,16 +1296,9 @@ fn front_md(md: &mut String, ctx: &Ctx) {
     row(md, "mean force, 2nd half (N/mm)", &|m| f(m.mean_force_n_per_mm, 0));
     row(md, "ABCD mean PEEQ", &|m| f(m.abcd.as_ref().map(|a| a.mean), 3));
     let fd = ctx.psi45.cmp.front.as_ref();
-    // The depths (W) between which a profile passes `value`, by linear interpolation.
-    let depth_of = |m: &ecap_compare::metrics::MethodMetrics, value: f64| {
-        m.profile.windows(2).find_map(|p| {
-            let (a, b) = (p[0].tip_height_mm?, p[1].tip_height_mm?);
-            ((a - value) * (b - value) <= 0.0 && a != b)
-                .then(|| p[0].depth_w + (value - a) / (b - a) * (p[1].depth_w - p[0].depth_w))
-        })
-    };
     let place = |value: f64, m: &ecap_compare::metrics::MethodMetrics| {
-        depth_of(m, value).map_or("outside our profile".to_string(), |d| format!("at {d:.3} W"))
+        ecap_compare::tip_height::depth_at_height(&m.profile, value)
+            .map_or("outside our profile".to_string(), |d| format!("at {d:.3} W"))
     };
     let _ = writeln!(
         md,

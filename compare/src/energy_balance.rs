@@ -31,3 +31,20 @@ pub fn history_rates(r: &RunResult) -> Option<(f64, f64)> {
     (du > 0.45 * r.stroke_mm)
         .then(|| ((b.plastic_work - a.plastic_work) / du, (b.external_work - a.external_work) / du))
 }
+
+/// Elastic energy left in `frame` from its stresses (Hencky, small elastic strain):
+/// `sum V (p² / 2K + s:s / 4G)` with bulk modulus `k` and shear modulus `g`, N mm / mm.
+pub fn elastic_energy(frame: &Frame, k: f64, g: f64) -> f64 {
+    frame
+        .points
+        .stress
+        .iter()
+        .zip(&frame.points.volume)
+        .map(|(s, v)| {
+            let p = (s[0] + s[1] + s[2]) / 3.0;
+            let d = [s[0] - p, s[1] - p, s[2] - p];
+            let ss = d[0] * d[0] + d[1] * d[1] + d[2] * d[2] + 2.0 * s[3] * s[3];
+            v * (p * p / (2.0 * k) + ss / (4.0 * g))
+        })
+        .sum()
+}

@@ -135,3 +135,21 @@ pub fn front_profile(outline: &[Vec2], die: &Die) -> Vec<ProfilePoint> {
         })
         .collect()
 }
+
+/// Height of the outline's foremost point above the exit channel's outer wall (the exit
+/// floor), in channel widths.
+pub fn apex_height_w(outline: &[Vec2], die: &Die) -> Option<f64> {
+    let (e, n) = (die.exit_axis(), die.exit_cross());
+    let apex = outline.iter().max_by(|a, b| dot(**a, e).total_cmp(&dot(**b, e)))?;
+    Some((die.width - dot(*apex, n)) / die.width)
+}
+
+/// The depth (in W) at which a front profile reaches tip height `value`, by linear
+/// interpolation between its points; `None` outside the profile.
+pub fn depth_at_height(profile: &[ProfilePoint], value: f64) -> Option<f64> {
+    profile.windows(2).find_map(|p| {
+        let (a, b) = (p[0].tip_height_mm?, p[1].tip_height_mm?);
+        ((a - value) * (b - value) <= 0.0 && a != b)
+            .then(|| p[0].depth_w + (value - a) / (b - a) * (p[1].depth_w - p[0].depth_w))
+    })
+}

@@ -13,23 +13,6 @@ use std::process::Command;
 const CASES: &str = "fagan2012-psi45,fagan2012-psi0,fagan2012-psi0-hardening";
 const RUNGS: &str = "2,1,0.5,0.25";
 
-/// Elastic energy of the final frame from the nodal stresses (Hencky, small elastic strain):
-/// `sum V (p^2 / 2K + s:s / 4G)`, N mm / mm.
-fn elastic_energy(r: &RunResult, k: f64, g: f64) -> f64 {
-    let Some(f) = r.final_frame() else { return 0.0 };
-    f.points
-        .stress
-        .iter()
-        .zip(&f.points.volume)
-        .map(|(s, v)| {
-            let p = (s[0] + s[1] + s[2]) / 3.0;
-            let d = [s[0] - p, s[1] - p, s[2] - p];
-            let ss = d[0] * d[0] + d[1] * d[1] + d[2] * d[2] + 2.0 * s[3] * s[3];
-            v * (p * p / (2.0 * k) + ss / (4.0 * g))
-        })
-        .sum()
-}
-
 fn one(case_name: &str, h: f64, stroke: Option<f64>) -> Result<(), Box<dyn std::error::Error>> {
     let mut case = resolve_case(case_name)?;
     if let Some(s) = stroke {
@@ -46,7 +29,13 @@ fn one(case_name: &str, h: f64, stroke: Option<f64>) -> Result<(), Box<dyn std::
         _ => f64::NAN,
     };
     let last = r.history.last().copied().unwrap_or_default();
-    let we = elastic_energy(&r, sc.material.bulk_modulus(), sc.material.shear_modulus());
+    let we = r.final_frame().map_or(0.0, |f| {
+        ecap_compare::energy_balance::elastic_energy(
+            f,
+            sc.material.bulk_modulus(),
+            sc.material.shear_modulus(),
+        )
+    });
     let balance =
         (last.external_work - last.plastic_work - we - last.kinetic) / last.external_work.max(1e-300);
     let st = &r.cost.stages.seconds;

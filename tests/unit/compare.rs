@@ -946,3 +946,18 @@ fn issue11_report_measures_both_methods_against_the_converged_reference() {
     let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
     assert!(md.contains("From `ref.json`") && md.contains("`mean_force_n_per_mm`"));
 }
+
+/// The reproduction's front numbers: a wedge's apex height above the exit floor, and the
+/// depth at which a linear profile reaches a given tip height.
+#[test]
+fn issue12_apex_height_and_depth_at_height_have_known_answers() {
+    use ecap_compare::tip_height::{ProfilePoint, apex_height_w, depth_at_height};
+    let die = ecap_scene::Die::new(12.5, 90f64.to_radians(), 45f64.to_radians(), 0.0);
+    // Exit axis +x, across from the inner wall (y = 0) to the floor (y = -W): apex at y = -5.
+    let wedge = [[20.0, 0.0], [30.0, -5.0], [20.0, -12.5]];
+    assert!((apex_height_w(&wedge, &die).unwrap() - 7.5 / 12.5).abs() < 1e-12);
+    let p = |d: f64, h: f64| ProfilePoint { depth_w: d, depth_mm: 12.5 * d, tip_height_mm: Some(h) };
+    let prof = [p(0.05, 1.0), p(0.1, 2.0), p(0.2, 4.0)];
+    assert!((depth_at_height(&prof, 3.0).unwrap() - 0.15).abs() < 1e-12);
+    assert!(depth_at_height(&prof, 5.0).is_none(), "beyond the profile");
+}

@@ -628,24 +628,6 @@ fn fem_results_independent_of_thread_count() {
     assert!(solve(1) == solve(2), "the parallel LU differs between 1 and 2 threads");
 }
 
-/// Elastic energy left in the final frame from the nodal stresses (Hencky, small elastic
-/// strain): `sum V (p^2 / 2K + s:s / 4G)`, N mm / mm.
-fn elastic_energy(r: &ecap_scene::RunResult, m: &Material) -> f64 {
-    let f = r.final_frame().unwrap();
-    let (k, g) = (m.bulk_modulus(), m.shear_modulus());
-    f.points
-        .stress
-        .iter()
-        .zip(&f.points.volume)
-        .map(|(s, v)| {
-            let p = (s[0] + s[1] + s[2]) / 3.0;
-            let d = [s[0] - p, s[1] - p, s[2] - p];
-            v * (p * p / (2.0 * k)
-                + (d[0] * d[0] + d[1] * d[1] + d[2] * d[2] + 2.0 * s[3] * s[3]) / (4.0 * g))
-        })
-        .sum()
-}
-
 /// psi = 45, H = 0: the mean force of the second half at or below Alkorta & Gil
 /// Sevillano's upper bound `sigma_y0 W (2 cot((phi + psi)/2) + psi) / sqrt3` = 4,659 N/mm
 /// plus 2 % (elasticity and transients), and piston work = plastic + elastic (+ kinetic,
@@ -659,7 +641,12 @@ fn check_psi45_bound_and_energy(h: f64) {
     let mean = r.summary().mean_force_n_per_mm.unwrap();
     assert!(mean <= 1.02 * bound, "h {h}: mean force {mean:.0} N/mm above the bound {bound:.0} + 2 %");
     let last = r.history.last().unwrap();
-    let we = elastic_energy(&r, &case.scene.material);
+    let m = &case.scene.material;
+    let we = ecap_compare::energy_balance::elastic_energy(
+        r.final_frame().unwrap(),
+        m.bulk_modulus(),
+        m.shear_modulus(),
+    );
     let gap = (last.external_work - last.plastic_work - we - last.kinetic) / last.external_work;
     assert!(
         gap.abs() < 0.02,
