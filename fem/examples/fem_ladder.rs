@@ -7,7 +7,7 @@
 //! `... -- fagan2012-psi45,fagan2012-psi0 2,1,0.5,0.25` (defaults: the three bundled ECAP
 //! cases at 2, 1, 0.5, 0.25 mm, full stroke).
 
-use ecap_scene::{Quiet, ResolutionName, RunResult, Status, resolve_case};
+use ecap_scene::{Quiet, ResolutionName, Status, resolve_case};
 use std::process::Command;
 
 const CASES: &str = "fagan2012-psi45,fagan2012-psi0,fagan2012-psi0-hardening";

@@ -182,21 +182,8 @@ impl Obstacle for DieContact {
                 [[c * m[0] * m[0], c * m[0] * m[1]], [c * m[1] * m[0], c * m[1] * m[1]]]
             }
             Some(_) => [[0.0; 2]; 2],
-            None => {
-                let mut g = [[0.0; 2]; 2];
-                for j in 0..2 {
-                    let mut pp = p;
-                    let mut pm = p;
-                    pp[j] += step;
-                    pm[j] -= step;
-                    let np = self.die.query(pp).normal;
-                    let nm = self.die.query(pm).normal;
-                    for i in 0..2 {
-                        g[i][j] = (np[i] - nm[i]) / (2.0 * step);
-                    }
-                }
-                g
-            }
+            // The die's own central differences (the trait's default).
+            None => Obstacle::normal_gradient(&self.die, p, step),
         }
     }
 
