@@ -76,5 +76,36 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
         println!("numeric LU {name} sequential {:.3} ms", 1e3 * t.elapsed().as_secs_f64() / reps as f64);
     }
+    {
+        use faer::sparse::linalg::cholesky::{
+            CholeskySymbolicParams, SymmetricOrdering, factorize_symbolic_cholesky,
+        };
+        let sym = factorize_symbolic_cholesky(
+            a.symbolic(),
+            faer::Side::Lower,
+            SymmetricOrdering::Amd,
+            CholeskySymbolicParams::default(),
+        )?;
+        println!("AMD(A+A^T) symmetric factor nnz(L) {}", sym.len_val());
+        let mut lv = vec![0.0f64; sym.len_val()];
+        for par in [faer::Par::Seq, faer::get_global_parallelism()] {
+            let mut mem = faer::dyn_stack::MemBuffer::new(
+                sym.factorize_numeric_ldlt_scratch::<f64>(par, Default::default()),
+            );
+            let t = Instant::now();
+            for _ in 0..reps {
+                let _ = sym.factorize_numeric_ldlt(
+                    &mut lv,
+                    a,
+                    faer::Side::Lower,
+                    faer::linalg::cholesky::ldlt::factor::LdltRegularization::default(),
+                    par,
+                    faer::dyn_stack::MemStack::new(&mut mem),
+                    Default::default(),
+                );
+            }
+            println!("numeric LDLT (AMD, {par:?}) {:.3} ms", 1e3 * t.elapsed().as_secs_f64() / reps as f64);
+        }
+    }
     Ok(())
 }

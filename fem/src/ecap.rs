@@ -23,10 +23,6 @@ const RECOVERY: f64 = 1.2;
 /// stalled psi0-hardening at 1 mm (3.5 mm of stroke) and a phi = 99 deg die at W/6 with a
 /// node sitting in the blend strip.
 const VERTEX_BLEND_RATIO: f64 = 0.0;
-/// Modified Newton off (0): reusing the LU while each iteration cut the residual 4x saved
-/// 10 % of psi45 0.5 mm over 3 mm but stalled psi45 0.625 mm at 9.4 mm of stroke (Newton
-/// stagnating at the floor), so the ECAP run refactorises every iteration.
-const REUSE_CONTRACTION: f64 = 0.0;
 /// Attempts (increments and cut-backs) allowed without advancing one largest increment.
 const STALL_ATTEMPTS: usize = 400;
 
@@ -98,7 +94,7 @@ pub fn run(
         max_iterations: settings.max_newton_iterations,
         line_search: true,
         force_floor: 1e-6 * scene.material.yield_stress * scene.billet_width,
-        reuse_contraction: REUSE_CONTRACTION,
+        krylov: true,
     };
     let stroke = scene.stroke;
     let max_step = settings.increment_ratio * h;

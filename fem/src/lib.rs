@@ -12,6 +12,7 @@
 pub mod contact;
 pub mod ecap;
 pub mod exponential_map;
+pub mod gmres;
 pub mod linear;
 pub mod mesh;
 pub mod model;

@@ -1,4 +1,5 @@
-//! Sparse linear solves with faer: the pattern and the symbolic LU are built once per mesh
+//! Sparse linear solves with faer: the pattern, the symbolic LU and the symbolic LDLᵀ of the
+//! preconditioner are built once per mesh
 //! (from the element connectivity of the free dofs) and reused for every Newton iteration.
 //!
 //! The tangent of the finite-strain F-bar element is not symmetric, so this is a partial-
@@ -9,7 +10,11 @@
 //! scratch are reused.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
 use faer::sparse::linalg::SupernodalThreshold;
+use faer::sparse::linalg::cholesky::{
+    CholeskySymbolicParams, LdltRef, SymbolicCholesky, SymmetricOrdering, factorize_symbolic_cholesky,
+};
 use faer::sparse::linalg::lu::{LuRef, LuSymbolicParams, NumericLu, SymbolicLu, factorize_symbolic_lu};
 use faer::sparse::{SparseColMat, Triplet};
 use faer::{Conj, Mat, Par};
@@ -27,6 +32,20 @@ pub struct LinearSystem {
     factor_mem: MemBuffer,
     solve_mem: MemBuffer,
     par: Par,
+    preconditioner: Preconditioner,
+}
+
+/// `LDLᵀ` of the symmetric part `(A + Aᵀ)/2` on an AMD ordering of the (structurally
+/// symmetric) pattern: a quarter of the LU's cost, the preconditioner of [`crate::gmres`].
+struct Preconditioner {
+    /// Position of `(c, r)` for the entry `(r, c)` at each value position.
+    transpose: Vec<usize>,
+    symmetric: SparseColMat<usize, f64>,
+    symbolic: SymbolicCholesky<usize>,
+    values: Vec<f64>,
+    factored: bool,
+    factor_mem: MemBuffer,
+    solve_mem: MemBuffer,
 }
 
 /// Why a solve failed.
@@ -52,6 +71,7 @@ impl LinearSystem {
                 .map_err(|e| SolveError(format!("LU scratch: {e:?}")))?;
         let solve_mem = MemBuffer::try_new(symbolic.solve_in_place_scratch::<f64>(1, Par::Seq))
             .map_err(|e| SolveError(format!("solve scratch: {e:?}")))?;
+        let preconditioner = Preconditioner::new(&matrix)?;
         Ok(LinearSystem {
             matrix,
             symbolic,
@@ -60,6 +80,7 @@ impl LinearSystem {
             factor_mem,
             solve_mem,
             par,
+            preconditioner,
         })
     }
 
@@ -113,5 +134,137 @@ impl LinearSystem {
             *v = x[(i, 0)];
         }
         if b.iter().all(|v| v.is_finite()) { Ok(()) } else { Err(SolveError("non-finite solution".into())) }
+    }
+}
+
+impl LinearSystem {
+    /// `y = A x` with the current values.
+    pub fn apply(&self, x: &[f64], y: &mut [f64]) {
+        mul(&self.matrix, x, y);
+    }
+
+    /// Factorises the symmetric part of the current values (the preconditioner).
+    pub fn factorise_preconditioner(&mut self) -> Result<(), SolveError> {
+        self.preconditioner.factorise(&self.matrix)
+    }
+
+    /// Whether a preconditioner factorisation is stored.
+    pub fn has_preconditioner(&self) -> bool {
+        self.preconditioner.factored
+    }
+
+    /// Forgets the preconditioner (the next Krylov solve refactorises it).
+    pub fn drop_preconditioner(&mut self) {
+        self.preconditioner.factored = false;
+    }
+
+    /// Solves `A x = b` in place by GMRES on the current values, preconditioned by the stored
+    /// symmetric-part factorisation, to `|b - A x| <= rtol |b|`; returns the iterations.
+    pub fn solve_krylov(
+        &mut self,
+        b: &mut [f64],
+        rtol: f64,
+        max_iterations: usize,
+    ) -> Result<usize, crate::gmres::NotConverged> {
+        let rhs = b.to_vec();
+        let Self { matrix, preconditioner, .. } = self;
+        let its = crate::gmres::solve(
+            &rhs,
+            b,
+            rtol,
+            max_iterations,
+            max_iterations,
+            |x, y| mul(matrix, x, y),
+            |v| preconditioner.apply(v),
+        )?;
+        if b.iter().all(|v| v.is_finite()) {
+            Ok(its)
+        } else {
+            Err(crate::gmres::NotConverged { relative_residual: f64::NAN, iterations: its })
+        }
+    }
+}
+
+/// `y = A x` for a column-major sparse matrix.
+fn mul(a: &SparseColMat<usize, f64>, x: &[f64], y: &mut [f64]) {
+    y.fill(0.0);
+    let (cp, ri, v) = (a.col_ptr(), a.row_idx(), a.val());
+    for (c, &xc) in x.iter().enumerate() {
+        for k in cp[c]..cp[c + 1] {
+            y[ri[k]] += v[k] * xc;
+        }
+    }
+}
+
+impl Preconditioner {
+    fn new(matrix: &SparseColMat<usize, f64>) -> Result<Self, SolveError> {
+        let n = matrix.ncols();
+        let (cp, ri) = (matrix.col_ptr(), matrix.row_idx());
+        let mut transpose = vec![0usize; ri.len()];
+        for c in 0..n {
+            for k in cp[c]..cp[c + 1] {
+                let r = ri[k];
+                let rows = &ri[cp[r]..cp[r + 1]];
+                let t = rows
+                    .binary_search(&c)
+                    .map_err(|_| SolveError("the pattern is not structurally symmetric".into()))?;
+                transpose[k] = cp[r] + t;
+            }
+        }
+        let symbolic = factorize_symbolic_cholesky(
+            matrix.symbolic(),
+            faer::Side::Lower,
+            SymmetricOrdering::Amd,
+            CholeskySymbolicParams::default(),
+        )
+        .map_err(|e| SolveError(format!("symbolic LDLT: {e:?}")))?;
+        let factor_mem =
+            MemBuffer::try_new(symbolic.factorize_numeric_ldlt_scratch::<f64>(Par::Seq, Default::default()))
+                .map_err(|e| SolveError(format!("LDLT scratch: {e:?}")))?;
+        let solve_mem = MemBuffer::try_new(symbolic.solve_in_place_scratch::<f64>(1, Par::Seq))
+            .map_err(|e| SolveError(format!("LDLT solve scratch: {e:?}")))?;
+        Ok(Preconditioner {
+            transpose,
+            symmetric: matrix.clone(),
+            values: vec![0.0; symbolic.len_val()],
+            symbolic,
+            factored: false,
+            factor_mem,
+            solve_mem,
+        })
+    }
+
+    fn factorise(&mut self, matrix: &SparseColMat<usize, f64>) -> Result<(), SolveError> {
+        self.factored = false;
+        let a = matrix.val();
+        for (k, s) in self.symmetric.val_mut().iter_mut().enumerate() {
+            *s = 0.5 * (a[k] + a[self.transpose[k]]);
+        }
+        self.symbolic
+            .factorize_numeric_ldlt(
+                &mut self.values,
+                self.symmetric.as_ref(),
+                faer::Side::Lower,
+                LdltRegularization::default(),
+                Par::Seq,
+                MemStack::new(&mut self.factor_mem),
+                Default::default(),
+            )
+            .map_err(|e| SolveError(format!("numeric LDLT: {e:?}")))?;
+        if !self.values.iter().all(|v| v.is_finite()) {
+            return Err(SolveError("non-finite LDLT factor".into()));
+        }
+        self.factored = true;
+        Ok(())
+    }
+
+    fn apply(&mut self, v: &mut [f64]) {
+        let mut x = faer::MatMut::from_column_major_slice_mut(v, v.len(), 1);
+        LdltRef::new(&self.symbolic, &self.values).solve_in_place_with_conj(
+            Conj::No,
+            x.as_mut(),
+            Par::Seq,
+            MemStack::new(&mut self.solve_mem),
+        );
     }
 }

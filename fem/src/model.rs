@@ -52,15 +52,15 @@ pub struct NewtonSettings {
     pub line_search: bool,
     /// Force scale (N/mm) below which the residual is measured absolutely.
     pub force_floor: f64,
-    /// Reuse the last LU factorisation while each iteration contracts the residual by at
-    /// least this factor (0: full Newton, a fresh factorisation every iteration). The
-    /// tangent is still assembled and the tolerance is unchanged; only the Jacobian of
-    /// the solve lags (modified Newton), refreshed as soon as the contraction is slower.
-    pub reuse_contraction: f64,
+    /// Newton steps by GMRES preconditioned with the `LDLᵀ` of the tangent's symmetric part,
+    /// kept while it serves (see [`Solver`]); false: a fresh LU of the tangent every step.
+    pub krylov: bool,
 }
 
-/// Iterations one factorisation may serve before it is refreshed regardless.
-const MAX_REUSE: usize = 8;
+/// GMRES iterations after which the preconditioner is refactorised for the next step.
+const KRYLOV_REFRESH: usize = 10;
+/// GMRES iterations before a solve falls back (fresh preconditioner, then the LU).
+const KRYLOV_MAX: usize = 40;
 
 /// Why an increment did not converge.
 #[derive(Clone, Debug, PartialEq)]
@@ -187,10 +187,10 @@ pub struct Solver {
     pub load_factor: f64,
     /// Converged resultant force of each obstacle on the body, N/mm.
     pub contact_force: Vec<[f64; 2]>,
-    /// LU factorisations so far (at most one per Newton iteration).
+    /// Factorisations so far (LU or the preconditioner's LDLᵀ).
     pub factorisations: u64,
-    /// Whether the stored LU may serve the next solve, and how many solves it has served.
-    reuse: Option<usize>,
+    /// GMRES iterations so far.
+    pub krylov_iterations: u64,
 }
 
 fn norm(v: impl Iterator<Item = f64>) -> f64 {
@@ -314,7 +314,7 @@ impl Solver {
             load_factor: 0.0,
             contact_force: vec![[0.0; 2]; model.obstacles.len()],
             factorisations: 0,
-            reuse: None,
+            krylov_iterations: 0,
             model,
         })
     }
@@ -492,11 +492,7 @@ impl Solver {
         predictor: f64,
         ctl: &NewtonSettings,
     ) -> Result<IncrementReport, IncrementError> {
-        let out = self.try_increment(prescribed, predictor, ctl);
-        if out.is_err() {
-            self.reuse = None;
-        }
-        out
+        self.try_increment(prescribed, predictor, ctl)
     }
 
     fn try_increment(
@@ -546,9 +542,8 @@ impl Solver {
                 }
             }
         }
-        // The last increment's LU serves the predictor if that increment ended contracting.
-        let mut contracting = ctl.reuse_contraction > 0.0 && self.reuse.is_some();
-        self.solve_into(&mut rhs, contracting)?;
+        // Its accuracy is that of the linearisation: GMRES to 1e-2 (as at rel >= 1e-2).
+        self.solve_into(&mut rhs, 1.0, ctl)?;
         let mut start = u.clone();
         for (d, &e) in self.eq.iter().enumerate() {
             start[d] += if e != NONE { rhs[e] } else { jump[d] };
@@ -567,9 +562,6 @@ impl Solver {
             }
         };
         let mut residuals = Vec::new();
-        // The iteration budget counts factorisations (full Newton iterations); solves on a
-        // reused LU are cheap and get up to three times as many in all.
-        let f0 = self.factorisations;
         for it in 0.. {
             let rn = self.free_norm(&ev.residual);
             let scale = ev.internal_norm.max(ctl.force_floor);
@@ -578,17 +570,10 @@ impl Solver {
             if !rel.is_finite() || rel > 1e8 {
                 return Err(IncrementError::Diverged(rel, self.worst(&u, &ev.residual)));
             }
-            if let [.., prev, _] = residuals[..] {
-                contracting = rel <= ctl.reuse_contraction * prev;
-            }
             if rel <= ctl.tolerance {
-                if !contracting {
-                    self.reuse = None;
-                }
                 return Ok(self.commit(u, ev, it + 1, residuals));
             }
-            let fresh = (self.factorisations - f0) as usize;
-            if fresh > ctl.max_iterations || it >= 3 * ctl.max_iterations {
+            if it >= ctl.max_iterations {
                 return Err(IncrementError::NotConverged(rel, self.worst(&u, &ev.residual)));
             }
             // Solve K du = -r on the free dofs.
@@ -597,7 +582,7 @@ impl Solver {
                     rhs[e] = -ev.residual[d];
                 }
             }
-            self.solve_into(&mut rhs, contracting)?;
+            self.solve_into(&mut rhs, rel, ctl)?;
             // Line search: halve the step while the residual grows (at most 3 times).
             let mut alpha = 1.0;
             let mut best: Option<(f64, Vec<f64>, Evaluation)> = None;
@@ -639,21 +624,52 @@ impl Solver {
         unreachable!("the Newton loop returns")
     }
 
-    /// Factorises the assembled tangent and solves in place (one Newton iteration); with
-    /// `reuse`, the stored LU serves instead if it is valid and has served fewer than
-    /// `MAX_REUSE` solves.
-    fn solve_into(&mut self, rhs: &mut [f64], reuse: bool) -> Result<(), IncrementError> {
-        match self.reuse {
-            Some(n) if reuse && n < MAX_REUSE => self.reuse = Some(n + 1),
-            _ => {
-                let tf = std::time::Instant::now();
-                self.reuse = None;
-                self.linear.factorise().map_err(|e| IncrementError::Linear(e.0))?;
-                self.timers.add(stage::FACTORISATION, tf.elapsed().as_secs_f64());
-                self.factorisations += 1;
-                self.reuse = Some(1);
+    /// Solves `K du = rhs` in place for one Newton step at relative residual `rel`. With
+    /// `ctl.krylov`, GMRES on the stored preconditioner (refreshed when it needed more than
+    /// `KRYLOV_REFRESH` iterations or failed; the LU is the last resort) to the relative
+    /// residual `eta = min(1e-2, rel)`, which keeps Newton's quadratic rate (Eisenstat &
+    /// Walker, SIAM J Sci Comput 17 (1996) 16), but no tighter than needed for the step to
+    /// land a tenth below the tolerance (`eta rel <= tol / 10`).
+    fn solve_into(&mut self, rhs: &mut [f64], rel: f64, ctl: &NewtonSettings) -> Result<(), IncrementError> {
+        if ctl.krylov {
+            let rtol = rel.min(1e-2).max(0.1 * ctl.tolerance / rel).clamp(1e-13, 0.1);
+            let b = rhs.to_vec();
+            for attempt in 0..2 {
+                if !self.linear.has_preconditioner() {
+                    let tf = std::time::Instant::now();
+                    let ok = self.linear.factorise_preconditioner();
+                    self.timers.add(stage::FACTORISATION, tf.elapsed().as_secs_f64());
+                    self.factorisations += 1;
+                    if ok.is_err() {
+                        break;
+                    }
+                } else if attempt == 1 {
+                    break;
+                }
+                let ts = std::time::Instant::now();
+                let out = self.linear.solve_krylov(rhs, rtol, KRYLOV_MAX);
+                self.timers.add(stage::SOLVE, ts.elapsed().as_secs_f64());
+                match out {
+                    Ok(its) => {
+                        self.krylov_iterations += its as u64;
+                        self.iterations += 1;
+                        if its > KRYLOV_REFRESH {
+                            self.linear.drop_preconditioner();
+                        }
+                        return Ok(());
+                    }
+                    Err(e) => {
+                        self.krylov_iterations += e.iterations as u64;
+                        self.linear.drop_preconditioner();
+                        rhs.copy_from_slice(&b);
+                    }
+                }
             }
         }
+        let tf = std::time::Instant::now();
+        self.linear.factorise().map_err(|e| IncrementError::Linear(e.0))?;
+        self.timers.add(stage::FACTORISATION, tf.elapsed().as_secs_f64());
+        self.factorisations += 1;
         let ts = std::time::Instant::now();
         self.linear.solve(rhs).map_err(|e| IncrementError::Linear(e.0))?;
         self.timers.add(stage::SOLVE, ts.elapsed().as_secs_f64());

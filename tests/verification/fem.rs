@@ -27,7 +27,7 @@ fn newton(tol: f64, floor: f64) -> NewtonSettings {
         max_iterations: 25,
         line_search: true,
         force_floor: floor,
-        reuse_contraction: 0.0,
+        krylov: false,
     }
 }
 
@@ -346,7 +346,13 @@ fn fem_large_rigid_rotation_no_spurious_stress() {
 
 /// Block (bottom cut along an incline of `alpha`) in the corner between the incline and a
 /// vertical wall, pressed down by its top face (free to slide sideways).
-fn wedge_block(alpha: f64, press: f64, steps: usize) -> (Solver, Vec<IncrementReport>, Vec<usize>) {
+/// `krylov`: Newton steps by preconditioned GMRES instead of the LU (the ECAP run's choice).
+fn wedge_block(
+    alpha: f64,
+    press: f64,
+    steps: usize,
+    krylov: bool,
+) -> (Solver, Vec<IncrementReport>, Vec<usize>) {
     let (w, h, n) = (4.0, 4.0, 8);
     let mut mesh = Mesh::rectangle([0.0, 0.0], w, h, n, n);
     for p in mesh.nodes.iter_mut() {
@@ -363,7 +369,11 @@ fn wedge_block(alpha: f64, press: f64, steps: usize) -> (Solver, Vec<IncrementRe
     let mut reports = Vec::new();
     for s in 1..=steps {
         let d = press * s as f64 / steps as f64;
-        reports.push(solver.increment(&vec![-d; top.len()], 0.0, &newton(1e-11, 1e-3)).unwrap());
+        reports.push(
+            solver
+                .increment(&vec![-d; top.len()], 0.0, &NewtonSettings { krylov, ..newton(1e-11, 1e-3) })
+                .unwrap(),
+        );
     }
     (solver, reports, top_dofs)
 }
@@ -371,7 +381,7 @@ fn wedge_block(alpha: f64, press: f64, steps: usize) -> (Solver, Vec<IncrementRe
 #[test]
 fn fem_contact_inclined_wall_equilibrium_and_penetration() {
     let alpha = 20f64.to_radians();
-    let (solver, reports, top_dofs) = wedge_block(alpha, 0.2, 8);
+    let (solver, reports, top_dofs) = wedge_block(alpha, 0.2, 8, false);
     let p = -solver.reaction(&top_dofs);
     assert!(solver.plastic_work > 0.0 && p > 0.0, "the block should be pressed past yield");
     let [incline, wall] = [solver.contact_force[0], solver.contact_force[1]];
@@ -403,32 +413,42 @@ fn fem_contact_inclined_wall_equilibrium_and_penetration() {
 
 #[test]
 fn fem_newton_converges_quadratically_with_plasticity_and_contact() {
-    let (_, reports, _) = wedge_block(20f64.to_radians(), 0.2, 8);
-    let mut rates = Vec::new();
-    for rep in &reports {
-        assert!(rep.plastic_work > 0.0 && rep.active_contacts > 0, "plasticity and contact must be active");
-        let r = &rep.residuals;
-        // Pairs in the asymptotic range, above the round-off floor (about 1e-12 here).
-        for k in 0..r.len().saturating_sub(1) {
-            if r[k] < 1e-2 && r[k + 1] > 1e-11 {
-                rates.push(r[k + 1].ln() / r[k].ln());
+    // Both linear solvers: the LU, and GMRES on the symmetric-part preconditioner with the
+    // forcing term of `Solver::solve_into` (an inexact Newton step must keep the rate).
+    for krylov in [false, true] {
+        let (_, reports, _) = wedge_block(20f64.to_radians(), 0.2, 8, krylov);
+        let mut rates = Vec::new();
+        for rep in &reports {
+            assert!(
+                rep.plastic_work > 0.0 && rep.active_contacts > 0,
+                "plasticity and contact must be active"
+            );
+            let r = &rep.residuals;
+            // Pairs in the asymptotic range, above the round-off floor (about 1e-12 here).
+            for k in 0..r.len().saturating_sub(1) {
+                if r[k] < 1e-2 && r[k + 1] > 1e-11 {
+                    rates.push(r[k + 1].ln() / r[k].ln());
+                }
             }
         }
+        assert!(!rates.is_empty(), "no iterates in the asymptotic range");
+        let mean = rates.iter().sum::<f64>() / rates.len() as f64;
+        let min = rates.iter().cloned().fold(f64::INFINITY, f64::min);
+        eprintln!(
+            "Newton (krylov {krylov}): log r_k+1 / log r_k over {} asymptotic pairs: mean {mean:.2}, min {min:.2}",
+            rates.len()
+        );
+        for rep in &reports {
+            eprintln!(
+                "  residuals {:?}",
+                rep.residuals.iter().map(|r| format!("{r:.1e}")).collect::<Vec<_>>()
+            );
+        }
+        assert!(
+            (1.7..=2.6).contains(&mean) && min > 1.4,
+            "krylov {krylov}: log r_k+1 / log r_k: mean {mean:.2}, min {min:.2}, all {rates:.2?}"
+        );
     }
-    assert!(!rates.is_empty(), "no iterates in the asymptotic range");
-    let mean = rates.iter().sum::<f64>() / rates.len() as f64;
-    let min = rates.iter().cloned().fold(f64::INFINITY, f64::min);
-    eprintln!(
-        "Newton: log r_k+1 / log r_k over {} asymptotic pairs: mean {mean:.2}, min {min:.2}",
-        rates.len()
-    );
-    for rep in &reports {
-        eprintln!("  residuals {:?}", rep.residuals.iter().map(|r| format!("{r:.1e}")).collect::<Vec<_>>());
-    }
-    assert!(
-        (1.7..=2.6).contains(&mean) && min > 1.4,
-        "log r_k+1 / log r_k: mean {mean:.2}, min {min:.2}, all {rates:.2?}"
-    );
 }
 
 fn finite_frames(r: &ecap_scene::RunResult) -> bool {
