@@ -2,7 +2,7 @@
 //! band's plastic work density (energy balance), the corner's slow-material area, and the
 //! work rates from an energy history.
 
-use ecap_bench::reproduce::frame_at;
+use ecap_bench::studies::reproduce::frame_at;
 use ecap_compare::dead_metal::{SLOW, corner_stats};
 use ecap_compare::energy_balance::{band_work, history_rates};
 use ecap_scene::case::Band;

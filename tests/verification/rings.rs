@@ -2,7 +2,7 @@
 //! artificial stress the rings bounce apart whole, without it they do not bounce and break
 //! up (the tensile instability). The whole study then writes every table and figure.
 
-use ecap_bench::rings_study::{BROKEN, REBOUND, rings_matrix, rings_stability};
+use ecap_bench::studies::rings::{BROKEN, REBOUND, rings_matrix, rings_stability};
 use ecap_scene::{AnyCase, RingsCase, Status, resolve_any};
 
 fn case() -> RingsCase {

@@ -1,8 +1,10 @@
 //! The studies of issue 6 on a shortened case (12 mm stroke, 2.0 and 1.5 mm rungs), so
 //! the whole pipeline runs in the test suite: every chart and table, checked data.
 
-use ecap_bench::studies::{stability, sweep};
-use ecap_bench::study_report::{write_stability, write_sweep};
+use ecap_bench::studies::stability::report::write_stability;
+use ecap_bench::studies::stability::stability;
+use ecap_bench::studies::sweep::report::write_sweep;
+use ecap_bench::studies::sweep::sweep;
 use ecap_scene::{Case, Method, Status};
 
 fn short_case() -> Case {
@@ -32,7 +34,7 @@ fn a_two_rung_sweep_writes_every_chart_and_consistent_data() {
     for f in ["table.md", "table.csv", "sweep.json"] {
         assert!(dir.join(f).is_file(), "{f} missing");
     }
-    for (key, _) in ecap_bench::studies::HEADLINE_METRICS {
+    for (key, _) in ecap_bench::studies::sweep::HEADLINE_METRICS {
         let png = dir.join(format!("error_vs_cost_{key}.png"));
         assert!(
             std::fs::metadata(&png).map(|m| m.len() > 10_000).unwrap_or(false),
@@ -91,7 +93,7 @@ fn stability_matrix_fails_sph_at_cfl_x4_and_completes_the_baseline() {
 /// nothing is missing and the cached runs are bitwise the runs (JSON round trip included).
 #[test]
 fn issue14_plan_lines_run_into_the_cache_and_nothing_is_missing() {
-    use ecap_bench::plan::{Needed, missing, read_plan, run_line, write_plan};
+    use ecap_bench::studies::plan::{Needed, missing, read_plan, run_line, write_plan};
     let case = short_case();
     let dir = out_dir("plan");
     let cache = dir.join("cache");
@@ -121,7 +123,7 @@ fn issue14_plan_lines_run_into_the_cache_and_nothing_is_missing() {
 /// is still missing, and no entry exists under its key.
 #[test]
 fn issue14_a_killed_run_plan_task_leaves_no_trusted_entry() {
-    use ecap_bench::plan::{Needed, missing, write_plan};
+    use ecap_bench::studies::plan::{Needed, missing, write_plan};
     let case = short_case();
     let dir = out_dir("killed");
     let cache = dir.join("cache");

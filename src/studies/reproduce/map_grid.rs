@@ -3,13 +3,12 @@
 //! velocity in the corner, Fig. 9) and one force chart for several cases and both
 //! methods (Fig. 8). PNG only, sized for the web.
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use ecap_compare::field::{FieldMap, Grid};
 use ecap_compare::figures::{FONT, Figure, draw_die, draw_map, e2s};
 use ecap_scene::{Die, Vec2};
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use std::path::{Path, PathBuf};
 
 const TITLE_H: u32 = 44;
 const BAR_W: u32 = 190;
@@ -17,19 +16,6 @@ const X_LABEL: u32 = 38;
 const Y_LABEL: u32 = 48;
 const CAPTION: u32 = 26;
 const MARGIN: u32 = 8;
-
-/// Writes `fig` as `dir/name.png` (atomically: temporary file, then rename).
-pub fn render_png(dir: &Path, name: &str, fig: &impl Figure) -> Result<PathBuf> {
-    ecap_compare::figures::register_font();
-    let path = dir.join(format!("{name}.png"));
-    ecap_scene::io::write_atomic_with(&path, |tmp| -> Result<()> {
-        let root = BitMapBackend::new(tmp, fig.size()).into_drawing_area();
-        fig.draw(&root).map_err(|m| anyhow::anyhow!("drawing {name}: {m}"))?;
-        root.present().map_err(|e| anyhow::anyhow!("writing {name}: {e}"))
-    })
-    .with_context(|| format!("writing {}", path.display()))?;
-    Ok(path)
-}
 
 /// The colour scale of a map figure (compare's, with its colour bar).
 pub use ecap_compare::figures::ColourScale as Scale;
