@@ -177,8 +177,9 @@ pub fn list(dir: &Path) -> Result<Vec<Listed>> {
     Ok(out)
 }
 
-/// Removes the entries no current source can produce (stale revision or schema, unreadable)
-/// and any temporary files left by interrupted writes; returns what was removed.
+/// Removes the entries no current source can produce (stale revision or schema, unreadable),
+/// the checkpoints no current source wrote or whose run is stored, and any temporary files
+/// left by interrupted writes; returns what was removed.
 pub fn prune(dir: &Path) -> Result<Vec<PathBuf>> {
     let mut removed = Vec::new();
     for l in list(dir)? {
@@ -190,7 +191,9 @@ pub fn prune(dir: &Path) -> Result<Vec<PathBuf>> {
     if let Ok(read) = std::fs::read_dir(dir) {
         for e in read.flatten() {
             let name = e.file_name().to_string_lossy().into_owned();
-            if name.starts_with('.') && name.contains(".tmp-") {
+            let stale_checkpoint = e.path().extension().is_some_and(|x| x == "ckpt")
+                && (!crate::checkpoint::current(&e.path()) || e.path().with_extension("json").exists());
+            if (name.starts_with('.') && name.contains(".tmp-")) || stale_checkpoint {
                 std::fs::remove_file(e.path()).with_context(|| format!("removing {}", e.path().display()))?;
                 removed.push(e.path());
             }

@@ -2,6 +2,7 @@
 //! commands' bodies, and the studies (sweep, stability, rings, reproduction) with their planning.
 
 pub mod cache;
+pub mod checkpoint;
 pub mod commands;
 pub mod estimate;
 pub mod revision;

@@ -15,7 +15,8 @@ use std::process::ExitCode;
 /// other, the paper (Fagan et al. 2012) and the analytical formulas.
 ///
 /// CASE is a path to a TOML case file or the name of a bundled case (`ecap-bench cases`).
-/// Exit codes: 0 success, 1 a run or gate that failed, 2 bad usage or bad input.
+/// Exit codes: 0 success, 1 a run or gate that failed, 2 bad usage or bad input, 75 a run
+/// stopped by SIGTERM or SIGINT after writing its checkpoint (run the command again to resume).
 #[derive(Parser, Debug)]
 #[command(name = "ecap-bench", version, about, long_about)]
 struct Cli {
@@ -273,6 +274,10 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     match dispatch(cli) {
         Ok(code) => code,
+        Err(e) if e.chain().any(|c| c.is::<ecap_bench::checkpoint::Stopped>()) => {
+            eprintln!("stopped: {e:#}");
+            ExitCode::from(ecap_bench::checkpoint::EXIT_STOPPED)
+        }
         Err(e) => {
             eprintln!("error: {e:#}");
             if e.chain().any(|c| {

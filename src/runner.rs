@@ -1,8 +1,10 @@
-//! Running one method on one case: thread pool, progress bar, result cache, run outputs.
+//! Running one method on one case: thread pool, progress bar, result cache, checkpoints
+//! ([`crate::checkpoint`]), run outputs.
 
+use crate::checkpoint::{Checkpointer, Found, Resumable};
 use anyhow::{Context, Result};
 use ecap_scene::io::write_atomic;
-use ecap_scene::{Case, Method, Progress, RunResult};
+use ecap_scene::{Case, Method, Outcome, Progress, RunResult};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 
@@ -72,25 +74,96 @@ pub fn run_method(case: &Case, method: Method, opts: &RunOptions) -> Result<RunR
     crate::estimate::check_memory(case, method, opts.resolution_mm)?;
     let name = &case.file.name;
     let bar = Bar::new(method.name(), case.scene.stroke, opts.quiet);
-    let result = match method {
-        Method::Sph => {
-            let mut s = case.file.sph.clone();
-            s.spacing_mm = opts.resolution_mm;
-            ecap_sph::run(&case.scene, &s, name, &bar).context("SPH run")?
-        }
-        Method::Fem => {
-            let mut s = case.file.fem.clone();
-            s.element_mm = opts.resolution_mm;
-            ecap_fem::run(&case.scene, &s, name, &bar).context("FEM run")?
-        }
+    let result = match &opts.cache_dir {
+        Some(dir) => run_checkpointed(case, method, opts, dir, &key, &bar)?,
+        None => match method {
+            Method::Sph => {
+                ecap_sph::run(&case.scene, &sph_settings(case, opts), name, &bar).context("SPH run")?
+            }
+            Method::Fem => {
+                ecap_fem::run(&case.scene, &fem_settings(case, opts), name, &bar).context("FEM run")?
+            }
+        },
     };
     bar.finish();
     if let Some(dir) = &opts.cache_dir
         && result.status != ecap_scene::Status::NotImplemented
     {
         crate::cache::store(dir, &key, &result)?;
+        crate::checkpoint::remove(dir, &key)?;
     }
     Ok(result)
+}
+
+fn sph_settings(case: &Case, opts: &RunOptions) -> ecap_scene::SphSettings {
+    let mut s = case.file.sph.clone();
+    s.spacing_mm = opts.resolution_mm;
+    s
+}
+
+fn fem_settings(case: &Case, opts: &RunOptions) -> ecap_scene::FemSettings {
+    let mut s = case.file.fem.clone();
+    s.element_mm = opts.resolution_mm;
+    s
+}
+
+/// A cached run under a [`Checkpointer`]: resumed from its checkpoint if there is a trusted
+/// one (not with `fresh`), checkpointed at the interval, stopped by SIGTERM or SIGINT with
+/// the [`Stopped`] error.
+fn run_checkpointed(
+    case: &Case,
+    method: Method,
+    opts: &RunOptions,
+    dir: &Path,
+    key: &str,
+    bar: &Bar,
+) -> Result<RunResult> {
+    let stop = crate::checkpoint::stop_flag()?;
+    let ck = Checkpointer::new(dir, key, method, crate::checkpoint::interval()?, stop.clone());
+    if stop.load(std::sync::atomic::Ordering::Relaxed) {
+        return Err(anyhow::Error::new(ck.stopped()));
+    }
+    if opts.fresh {
+        crate::checkpoint::remove(dir, key)?;
+    }
+    let name = &case.file.name;
+    let outcome = match method {
+        Method::Sph => {
+            let resume = resume_state::<ecap_sph::SphState>(dir, key, method, opts.quiet);
+            ecap_sph::run_controlled(&case.scene, &sph_settings(case, opts), name, bar, &ck, resume)
+                .context("SPH run")?
+        }
+        Method::Fem => {
+            let resume = resume_state::<ecap_fem::FemState>(dir, key, method, opts.quiet);
+            ecap_fem::run_controlled(&case.scene, &fem_settings(case, opts), name, bar, &ck, resume)
+                .context("FEM run")?
+        }
+    };
+    match outcome {
+        Outcome::Finished(r) => Ok(*r),
+        Outcome::Stopped => Err(anyhow::Error::new(ck.stopped())),
+    }
+}
+
+/// The trusted checkpoint of `key`, if any (an untrusted one is reported and ignored).
+fn resume_state<S: Resumable>(dir: &Path, key: &str, method: Method, quiet: bool) -> Option<S> {
+    match crate::checkpoint::load::<S>(dir, key, method) {
+        Found::State(s) => {
+            if !quiet {
+                eprintln!(
+                    "{method}: resuming from its checkpoint at {:.2} mm ({})",
+                    s.stroke_mm(),
+                    crate::checkpoint::path(dir, key).display()
+                );
+            }
+            Some(*s)
+        }
+        Found::Corrupt(why) => {
+            eprintln!("{method}: checkpoint not trusted, starting afresh: {why}");
+            None
+        }
+        Found::Missing => None,
+    }
 }
 
 /// Writes a single run's outputs: `summary.json`, `result.json`, `history.csv`.

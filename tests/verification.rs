@@ -1,5 +1,6 @@
 //! Verification tests: physics against analytical or published values, per solver.
 mod verification {
+    mod checkpoint;
     mod compare;
     mod fem;
     mod reproduce;

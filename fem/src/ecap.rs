@@ -3,13 +3,14 @@
 //! result (SPEC §3, §4).
 
 use crate::FemError;
+use crate::checkpoint::{FemState, Pressing, SolverState};
 use crate::contact::{DieContact, Obstacle};
 use crate::mesh::Mesh;
 use crate::model::{Model, NewtonSettings, Solver};
 use ecap_scene::timers::{peak_memory_bytes, stage};
 use ecap_scene::{
-    Cost, Discretisation, FemSettings, Frame, HistorySample, Method, Points, Progress, RunResult, Scene,
-    Status, Surfaces,
+    Control, Cost, Directive, Discretisation, FemSettings, Frame, HistorySample, Method, Outcome, Points,
+    Progress, RunResult, Scene, Status, Surfaces, Uncontrolled,
 };
 use std::time::Instant;
 
@@ -65,6 +66,23 @@ pub fn run(
     case: &str,
     progress: &dyn Progress,
 ) -> Result<RunResult, FemError> {
+    match run_controlled(scene, settings, case, progress, &Uncontrolled, None)? {
+        Outcome::Finished(r) => Ok(*r),
+        Outcome::Stopped => unreachable!("an uncontrolled run does not stop"),
+    }
+}
+
+/// [`run`] that polls `control` after every accepted increment (checkpoint, stop) and starts
+/// from `resume`, a state an earlier run of the same scene and settings handed to its
+/// control: the result is then the uninterrupted run's, but for the wall times in its cost.
+pub fn run_controlled(
+    scene: &Scene,
+    settings: &FemSettings,
+    case: &str,
+    progress: &dyn Progress,
+    control: &dyn Control<FemState>,
+    resume: Option<FemState>,
+) -> Result<Outcome, FemError> {
     validate(settings, scene)?;
     let wall = Instant::now();
     let h = settings.element_mm;
@@ -119,6 +137,26 @@ pub fn run(
     // Stall guard: attempts (solved or cut back) since the stroke last advanced by a whole
     // largest increment; a recovery from the floor needs ≈ 35 growing successes.
     let (mut anchor, mut attempts) = (0.0, 0usize);
+    // [checkpoint] Issue 14: a resumed run goes on from its last converged increment.
+    let mut wall_before = 0.0;
+    if let Some(FemState { solver: state, pressing }) = resume {
+        state.restore(&mut solver)?;
+        Pressing {
+            frames,
+            history,
+            next_frame,
+            s,
+            step,
+            last_step,
+            last_dt,
+            cutbacks,
+            increments,
+            anchor,
+            attempts,
+            wall_s: wall_before,
+        } = pressing;
+    }
+    // [/checkpoint]
     while s < stroke - tol_s {
         attempts += 1;
         if s - anchor >= max_step {
@@ -185,6 +223,29 @@ pub fn run(
                         rep.iterations, rep.active_contacts
                     ),
                 );
+                // [checkpoint] Issue 14: the runner is polled once per accepted increment.
+                let directive = control.poll();
+                if directive != Directive::Continue {
+                    let pressing = Pressing {
+                        frames: frames.clone(),
+                        history: history.clone(),
+                        next_frame,
+                        s,
+                        step,
+                        last_step,
+                        last_dt,
+                        cutbacks,
+                        increments,
+                        anchor,
+                        attempts,
+                        wall_s: wall_before + wall.elapsed().as_secs_f64(),
+                    };
+                    control.checkpoint(&FemState { solver: SolverState::of(&solver), pressing });
+                    if directive == Directive::Stop {
+                        return Ok(Outcome::Stopped);
+                    }
+                }
+                // [/checkpoint]
             }
             Err((reason, worst)) => {
                 // Cut back until the floor: halvings, then quarterings once `max_cutbacks`
@@ -218,7 +279,7 @@ pub fn run(
         solver.timers.add(stage::STRESS, t.elapsed().as_secs_f64());
     }
     let cost = Cost {
-        wall_s: wall.elapsed().as_secs_f64(),
+        wall_s: wall_before + wall.elapsed().as_secs_f64(),
         steps: increments,
         iterations: solver.iterations,
         points: n_elem as u64,
@@ -227,7 +288,7 @@ pub fn run(
         threads: rayon::current_num_threads(),
         stages: solver.timers.clone(),
     };
-    Ok(RunResult {
+    Ok(Outcome::Finished(Box::new(RunResult {
         method: Method::Fem,
         case: case.to_string(),
         resolution_mm: h,
@@ -240,7 +301,7 @@ pub fn run(
         frames,
         history,
         cost,
-    })
+    })))
 }
 
 /// The converged state as a frame: nodes with extrapolated plastic strain and stress.

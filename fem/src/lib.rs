@@ -9,6 +9,7 @@
 // Tensor components are written with index loops so they read like the equations.
 #![allow(clippy::needless_range_loop)]
 
+pub mod checkpoint;
 pub mod contact;
 pub mod ecap;
 pub mod exponential_map;
@@ -17,6 +18,7 @@ pub mod mesh;
 pub mod model;
 pub mod q4_fbar;
 
+pub use checkpoint::FemState;
 pub use contact::{DieContact, FlatWall, Obstacle};
 pub use mesh::Mesh;
 pub use model::{IncrementError, IncrementReport, Model, NewtonSettings, Solver, Worst};
@@ -30,7 +32,10 @@ pub enum FemError {
     /// Settings that cannot be used.
     #[error("FEM settings: {0}")]
     Settings(String),
+    /// A resumed state that does not fit the run's mesh.
+    #[error("FEM resume: {0}")]
+    Resume(String),
 }
 
 /// Runs the scene with FEM at `settings.element_mm` (SPEC §3).
-pub use ecap::run;
+pub use ecap::{run, run_controlled};

@@ -319,6 +319,17 @@ impl Solver {
         })
     }
 
+    // [checkpoint] Issue 14: the converged quadrature-point states, read and written by
+    // `crate::checkpoint` (a restored solver starts without a stored LU).
+    pub(crate) fn point_states(&self) -> &[[PointState; 4]] {
+        &self.states
+    }
+    pub(crate) fn restore_point_states(&mut self, states: Vec<[PointState; 4]>) {
+        self.states = states;
+        self.reuse = None;
+    }
+    // [/checkpoint]
+
     /// The model.
     pub fn model(&self) -> &Model {
         &self.model

@@ -4,6 +4,7 @@
 
 pub mod bundled;
 pub mod case;
+pub mod control;
 pub mod die;
 pub mod error;
 pub mod io;
@@ -21,6 +22,7 @@ pub mod wilkins_return;
 pub use case::{
     Case, CaseFile, Element, FemSettings, Integrator, Kernel, ResolutionName, Scene, SphSettings,
 };
+pub use control::{Control, Directive, Outcome, Uncontrolled};
 pub use die::{Die, Piston, WallQuery};
 pub use error::CaseError;
 pub use material::Material;

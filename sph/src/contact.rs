@@ -10,7 +10,7 @@ use rayon::prelude::*;
 
 /// Cached clearance from a fixed wall: the query point and the distance the particle may
 /// move from it before it can touch the wall (the signed distance is 1-Lipschitz).
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub(crate) struct Clearance {
     at: Vec2,
     free: f64,

@@ -3,11 +3,12 @@
 
 use crate::SphError;
 use crate::body::Body;
+use crate::checkpoint::{Pressing, SphState};
 use crate::simulation::{Setup, Simulation};
 use crate::walls::Wall;
 use ecap_scene::{
-    Cost, Discretisation, Frame, HistorySample, Method, Points, Progress, RunResult, Scene, SphSettings,
-    Status, Surfaces,
+    Control, Cost, Directive, Discretisation, Frame, HistorySample, Method, Outcome, Points, Progress,
+    RunResult, Scene, SphSettings, Status, Surfaces, Uncontrolled,
 };
 use std::time::Instant;
 
@@ -65,6 +66,23 @@ pub fn run(
     case: &str,
     progress: &dyn Progress,
 ) -> Result<RunResult, SphError> {
+    match run_controlled(scene, settings, case, progress, &Uncontrolled, None)? {
+        Outcome::Finished(r) => Ok(*r),
+        Outcome::Stopped => unreachable!("an uncontrolled run does not stop"),
+    }
+}
+
+/// [`run`] that polls `control` after every step (checkpoint, stop) and starts from `resume`,
+/// a state an earlier run of the same scene and settings handed to its control: the result
+/// is then bitwise the uninterrupted run's, but for the wall times in its cost.
+pub fn run_controlled(
+    scene: &Scene,
+    settings: &SphSettings,
+    case: &str,
+    progress: &dyn Progress,
+    control: &dyn Control<SphState>,
+    resume: Option<SphState>,
+) -> Result<Outcome, SphError> {
     let start = Instant::now();
     let grid = billet(scene, settings);
     let surfaces = Surfaces { leading_face: grid.lower_face(), boundary: grid.perimeter() };
@@ -73,9 +91,6 @@ pub fn run(
     let t_end = scene.piston_motion().time_at(stroke);
     let frame_times: Vec<f64> =
         scene.frames.iter().map(|f| scene.piston_motion().time_at(f * stroke)).collect();
-    let mut next_frame = 0;
-    let mut frames = Vec::with_capacity(scene.frames.len() + 1);
-    let mut history = Vec::with_capacity((stroke / HISTORY_INTERVAL_MM) as usize + 16);
     let sample = |sim: &Simulation, force: f64| HistorySample {
         stroke_mm: sim.wall_travel(PISTON),
         force_n_per_mm: force,
@@ -83,12 +98,28 @@ pub fn run(
         plastic_work: sim.plastic_work(),
         external_work: sim.external_work(),
     };
-    history.push(sample(&sim, 0.0));
-    let (mut last_travel, mut last_work) = (0.0, 0.0);
-    let mut output_s = 0.0;
+    let mut p = match resume {
+        Some(SphState { sim: state, pressing, .. }) => {
+            sim.restore(state)?;
+            pressing
+        }
+        None => Pressing {
+            frames: Vec::with_capacity(scene.frames.len() + 1),
+            history: {
+                let mut h = Vec::with_capacity((stroke / HISTORY_INTERVAL_MM) as usize + 16);
+                h.push(sample(&sim, 0.0));
+                h
+            },
+            next_frame: 0,
+            last_travel: 0.0,
+            last_work: 0.0,
+            output_s: 0.0,
+            wall_s: 0.0,
+        },
+    };
     let mut failure = None;
     while sim.time() < t_end * (1.0 - 1e-12) {
-        let target = frame_times.get(next_frame).copied().unwrap_or(t_end).min(t_end);
+        let target = frame_times.get(p.next_frame).copied().unwrap_or(t_end).min(t_end);
         if let Err(f) = sim.step(target - sim.time()) {
             failure = Some(f);
             break;
@@ -96,21 +127,31 @@ pub fn run(
         let t_out = Instant::now();
         let travel = sim.wall_travel(PISTON);
         let at_end = sim.time() >= t_end * (1.0 - 1e-12);
-        if travel - last_travel >= HISTORY_INTERVAL_MM || at_end {
+        if travel - p.last_travel >= HISTORY_INTERVAL_MM || at_end {
             // Force averaged over the interval: the piston's work over its travel.
             let work = sim.wall_work(PISTON);
-            history.push(sample(&sim, (work - last_work) / (travel - last_travel)));
-            (last_travel, last_work) = (travel, work);
+            p.history.push(sample(&sim, (work - p.last_work) / (travel - p.last_travel)));
+            (p.last_travel, p.last_work) = (travel, work);
         }
-        while next_frame < frame_times.len() && sim.time() >= frame_times[next_frame] * (1.0 - 1e-12) {
-            frames.push(frame(&sim, travel, stroke));
-            next_frame += 1;
+        while p.next_frame < frame_times.len() && sim.time() >= frame_times[p.next_frame] * (1.0 - 1e-12) {
+            p.frames.push(frame(&sim, travel, stroke));
+            p.next_frame += 1;
         }
         if sim.steps() % PROGRESS_EVERY == 0 {
             progress.update(travel, stroke, "pressing");
         }
-        output_s += t_out.elapsed().as_secs_f64();
+        p.output_s += t_out.elapsed().as_secs_f64();
+        let directive = control.poll();
+        if directive != Directive::Continue {
+            let wall_s = p.wall_s + start.elapsed().as_secs_f64();
+            let pressing = Pressing { wall_s, ..p.clone() };
+            control.checkpoint(&SphState { sim: sim.snapshot(), pressing, stroke_mm: travel });
+            if directive == Directive::Stop {
+                return Ok(Outcome::Stopped);
+            }
+        }
     }
+    let Pressing { mut frames, history, output_s, wall_s: wall_before, .. } = p;
     let reached = sim.wall_travel(PISTON);
     let (status, reason) = match failure {
         Some(f) => {
@@ -123,7 +164,7 @@ pub fn run(
     let mut stages = sim.stage_timers();
     stages.add(ecap_scene::timers::stage::OUTPUT, output_s);
     let n = sim.len() as u64;
-    Ok(RunResult {
+    Ok(Outcome::Finished(Box::new(RunResult {
         method: Method::Sph,
         case: case.to_string(),
         resolution_mm: settings.spacing_mm,
@@ -139,7 +180,7 @@ pub fn run(
         frames,
         history,
         cost: Cost {
-            wall_s: start.elapsed().as_secs_f64(),
+            wall_s: wall_before + start.elapsed().as_secs_f64(),
             steps: sim.steps(),
             iterations: 0,
             points: n,
@@ -148,5 +189,5 @@ pub fn run(
             threads: rayon::current_num_threads(),
             stages,
         },
-    })
+    })))
 }

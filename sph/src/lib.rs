@@ -6,6 +6,7 @@
 
 pub mod body;
 pub mod cell_list;
+pub mod checkpoint;
 mod contact;
 pub mod ecap;
 pub mod gray2001_artificial_stress;
@@ -20,8 +21,9 @@ mod state;
 pub mod walls;
 
 pub use body::{Body, Particles};
-pub use ecap::run;
-pub use simulation::{Failure, Setup, Simulation};
+pub use checkpoint::SphState;
+pub use ecap::{run, run_controlled};
+pub use simulation::{Failure, Setup, Simulation, SimulationState};
 pub use walls::{Motion, Wall};
 
 use thiserror::Error;
@@ -33,4 +35,7 @@ pub enum SphError {
     /// Settings that cannot be used.
     #[error("SPH settings: {0}")]
     Settings(String),
+    /// A resumed state that does not fit the run's setup.
+    #[error("SPH resume: {0}")]
+    Resume(String),
 }

@@ -25,7 +25,7 @@ use ecap_scene::Vec2;
 use rayon::prelude::*;
 
 /// Per-particle rates of one stage.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub(crate) struct Rate {
     /// Acceleration, mm/s².
     pub acc: [f64; 2],

@@ -4,7 +4,7 @@
 use ecap_scene::Vec2;
 
 /// Position, velocity, density and deviatoric stress of every particle.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub(crate) struct State {
     /// Positions, mm.
     pub x: Vec<Vec2>,

@@ -117,9 +117,13 @@ pub fn stability(
                 cache_dir: Some(PathBuf::from(cache_dir)),
             };
             let method = v.method;
-            // A solver that refuses the variant's settings is an outcome of the study too.
+            // A solver that refuses the variant's settings is an outcome of the study too (a
+            // run stopped by a signal is not: it resumes when the study runs again).
             Box::new(move || {
                 run_method(c, method, &opts).or_else(|e| {
+                    if e.is::<crate::checkpoint::Stopped>() {
+                        return Err(e);
+                    }
                     let mut r =
                         RunResult::not_implemented(method, &c.file.name, opts.resolution_mm, c.scene.stroke);
                     r.status = Status::Failed;
