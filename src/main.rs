@@ -266,7 +266,8 @@ enum Command {
 enum CacheAction {
     /// Key, case, method, resolution, status, wall time and size of every entry.
     List,
-    /// Remove entries whose solver revision or schema is not this binary's, and unreadable ones.
+    /// Remove entries whose solver revision or schema is not this binary's, unreadable ones, and
+    /// checkpoints of another revision or of a run already stored.
     Prune,
 }
 

@@ -153,7 +153,11 @@ pub struct SlurmOptions {
 }
 
 /// The sbatch script of a plan: a job array, task I runs line I with `run-plan`; its time
-/// limit comes from the longest run's estimate ([`time_limit_minutes`]).
+/// limit comes from the longest run's estimate ([`time_limit_minutes`]). Two minutes before
+/// the limit (`--signal=B:TERM@120`), or when preempted, the task passes SIGTERM on to the run,
+/// which checkpoints and exits 75 ([`crate::checkpoint`]); the task then requeues itself
+/// (`--requeue`) and the requeued task resumes from the checkpoint. Logs are appended across
+/// requeues.
 pub fn array_script(lines: &[PlanLine], o: &SlurmOptions) -> String {
     let longest = lines.iter().map(|l| l.estimate_s / o.cpus_per_task.max(1) as f64).fold(0.0, f64::max);
     let memory_mb = lines.iter().map(|l| l.estimate_memory_bytes).fold(0.0, f64::max) / 1e6;
@@ -170,15 +174,31 @@ pub fn array_script(lines: &[PlanLine], o: &SlurmOptions) -> String {
     let _ = writeln!(s, "#SBATCH --mem={:.0}M", (1.5 * memory_mb).max(512.0).ceil());
     let _ = writeln!(s, "#SBATCH --time={}", time_limit_minutes(longest));
     let _ = writeln!(s, "#SBATCH --output={}/%x-%A_%a.out", o.log_dir);
+    let _ = writeln!(s, "#SBATCH --open-mode=append");
     let _ = writeln!(s, "#SBATCH --chdir={}", o.workdir);
-    let _ = writeln!(s, "set -euo pipefail");
+    let _ = writeln!(s, "#SBATCH --requeue");
+    let _ = writeln!(s, "#SBATCH --signal=B:TERM@120");
+    let _ = writeln!(s, "set -uo pipefail");
     let _ = writeln!(s, "export ECAP_BENCH_CACHE={}", shell_quote(&o.cache));
     let _ = writeln!(
         s,
-        "exec {} run-plan {} --index \"$SLURM_ARRAY_TASK_ID\" --threads \"$SLURM_CPUS_PER_TASK\" --quiet",
+        "{} run-plan {} --index \"$SLURM_ARRAY_TASK_ID\" --threads \"$SLURM_CPUS_PER_TASK\" --quiet &",
         shell_quote(&o.exe),
         shell_quote(&o.plan)
     );
+    let _ = writeln!(s, "pid=$!");
+    let _ =
+        writeln!(s, "# SIGTERM (time limit near, preemption) goes on to the run: it checkpoints, exits 75.");
+    let _ = writeln!(s, "term=0");
+    let _ = writeln!(s, "trap 'term=1; kill -TERM \"$pid\" 2>/dev/null' TERM");
+    let _ = writeln!(s, "status=0");
+    let _ = writeln!(s, "wait \"$pid\" || status=$?");
+    let _ = writeln!(s, "if [ \"$term\" = 1 ]; then status=0; wait \"$pid\" || status=$?; fi");
+    let _ = writeln!(s, "if [ \"$status\" = {} ]; then", crate::checkpoint::EXIT_STOPPED);
+    let _ = writeln!(s, "  echo \"stopped with a checkpoint: requeueing to resume\"");
+    let _ = writeln!(s, "  scontrol requeue \"${{SLURM_ARRAY_JOB_ID}}_${{SLURM_ARRAY_TASK_ID}}\" || true");
+    let _ = writeln!(s, "fi");
+    let _ = writeln!(s, "exit \"$status\"");
     s
 }
 
