@@ -41,7 +41,7 @@ fn one(case_name: &str, h: f64, stroke: Option<f64>) -> Result<(), Box<dyn std::
     let st = &r.cost.stages.seconds;
     let sec = |k: &str| st.get(k).copied().unwrap_or(0.0);
     println!(
-        "{:26} {:6} {:9} {:6.2} {:7} {:6} {:7} {:8.1} {:8.1} {:8.1} {:8.1} {:8.1} {:8.1} {:8.1} {:7.0} {:6.3} {:+7.4}{}",
+        "{:26} {:6} {:9} {:6.2} {:7} {:6} {:7} {:7} {:6} {:8.1} {:8.1} {:8.1} {:8.1} {:8.1} {:8.1} {:8.1} {:7.0} {:6.3} {:+7.4}{}",
         r.case,
         h,
         format!("{:?}", r.status),
@@ -49,6 +49,8 @@ fn one(case_name: &str, h: f64, stroke: Option<f64>) -> Result<(), Box<dyn std::
         r.cost.dofs,
         r.cost.steps,
         r.cost.iterations,
+        r.cost.linear_iterations,
+        r.cost.factorisations,
         sec("assembly"),
         sec("contact"),
         sec("factorisation"),
@@ -75,7 +77,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let rungs = args.get(2).map_or(RUNGS, |s| s.as_str());
     let stroke = args.get(3);
     println!(
-        "{:26} {:>6} {:9} {:>6} {:>7} {:>6} {:>7} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>7} {:>6} {:>7}",
+        "{:26} {:>6} {:9} {:>6} {:>7} {:>6} {:>7} {:>7} {:>6} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>7} {:>6} {:>7}",
         "case",
         "h mm",
         "status",
@@ -83,6 +85,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "dofs",
         "incr",
         "newton",
+        "gmres",
+        "fact",
         "assembly",
         "contact",
         "factor",

@@ -2,9 +2,9 @@
 //! the run loop's bookkeeping (frames and history so far, stroke, increment size, stall
 //! guard), what a checkpoint stores and [`crate::run_controlled`] resumes from.
 //!
-//! A restored solver has no stored LU and refactorises on its first solve, which is what
-//! the ECAP run does every iteration anyway (it reuses no LU across increments), so a resumed
-//! run repeats the uninterrupted one bitwise.
+//! A restored solver has no stored factorisation; every increment builds its own (the LU
+//! each iteration, or the Krylov preconditioner at its first solve), so a resumed run
+//! repeats the uninterrupted one bitwise.
 
 use crate::FemError;
 use crate::exponential_map::{M2, PointState};
@@ -66,6 +66,7 @@ pub(crate) struct SolverState {
     load_factor: f64,
     contact_force: Vec<[f64; 2]>,
     factorisations: u64,
+    krylov_iterations: u64,
 }
 
 impl SolverState {
@@ -84,6 +85,7 @@ impl SolverState {
             load_factor: solver.load_factor,
             contact_force: solver.contact_force.clone(),
             factorisations: solver.factorisations,
+            krylov_iterations: solver.krylov_iterations,
         }
     }
 
@@ -116,6 +118,7 @@ impl SolverState {
         solver.load_factor = self.load_factor;
         solver.contact_force = self.contact_force;
         solver.factorisations = self.factorisations;
+        solver.krylov_iterations = self.krylov_iterations;
         Ok(())
     }
 }

@@ -133,7 +133,7 @@ pub fn run_controlled(
     // Stall guard: attempts (solved or cut back) since the stroke last advanced by a whole
     // largest increment; a recovery from the floor needs ≈ 35 growing successes.
     let (mut anchor, mut attempts) = (0.0, 0usize);
-    // [checkpoint] Issue 14: a resumed run goes on from its last converged increment.
+    // A resumed run goes on from its last converged increment (issue 14).
     let mut wall_before = 0.0;
     if let Some(FemState { solver: state, pressing }) = resume {
         state.restore(&mut solver)?;
@@ -152,7 +152,6 @@ pub fn run_controlled(
             wall_s: wall_before,
         } = pressing;
     }
-    // [/checkpoint]
     while s < stroke - tol_s {
         attempts += 1;
         if s - anchor >= max_step {
@@ -219,7 +218,7 @@ pub fn run_controlled(
                         rep.iterations, rep.active_contacts
                     ),
                 );
-                // [checkpoint] Issue 14: the runner is polled once per accepted increment.
+                // The runner is polled once per accepted increment (issue 14).
                 let directive = control.poll();
                 if directive != Directive::Continue {
                     let pressing = Pressing {
@@ -241,7 +240,6 @@ pub fn run_controlled(
                         return Ok(Outcome::Stopped);
                     }
                 }
-                // [/checkpoint]
             }
             Err((reason, worst)) => {
                 // Cut back until the floor: halvings, then quarterings once `max_cutbacks`
@@ -278,6 +276,8 @@ pub fn run_controlled(
         wall_s: wall_before + wall.elapsed().as_secs_f64(),
         steps: increments,
         iterations: solver.iterations,
+        linear_iterations: solver.krylov_iterations,
+        factorisations: solver.factorisations,
         points: n_elem as u64,
         dofs: 2 * n_nodes as u64,
         peak_memory_bytes: peak_memory_bytes(),

@@ -319,16 +319,15 @@ impl Solver {
         })
     }
 
-    // [checkpoint] Issue 14: the converged quadrature-point states, read and written by
-    // `crate::checkpoint` (a restored solver starts without a stored LU).
+    /// The converged quadrature-point states (for `crate::checkpoint`).
     pub(crate) fn point_states(&self) -> &[[PointState; 4]] {
         &self.states
     }
+
+    /// Replaces the converged quadrature-point states (a checkpoint's restore).
     pub(crate) fn restore_point_states(&mut self, states: Vec<[PointState; 4]>) {
         self.states = states;
-        self.reuse = None;
     }
-    // [/checkpoint]
 
     /// The model.
     pub fn model(&self) -> &Model {
@@ -512,6 +511,9 @@ impl Solver {
         predictor: f64,
         ctl: &NewtonSettings,
     ) -> Result<IncrementReport, IncrementError> {
+        // Each increment builds its own preconditioner, so an increment's result depends on
+        // the converged state alone (a run resumed from a checkpoint repeats it bitwise).
+        self.linear.drop_preconditioner();
         // Start: the converged state, extrapolated along the last increment when asked.
         let mut u = self.u.clone();
         if predictor > 0.0 {
@@ -554,7 +556,7 @@ impl Solver {
             }
         }
         // Its accuracy is that of the linearisation: GMRES to 1e-2 (as at rel >= 1e-2).
-        self.solve_into(&mut rhs, 1.0, ctl)?;
+        self.solve_into(&mut rhs, 1e-2, ctl)?;
         let mut start = u.clone();
         for (d, &e) in self.eq.iter().enumerate() {
             start[d] += if e != NONE { rhs[e] } else { jump[d] };
@@ -572,7 +574,8 @@ impl Solver {
                 self.evaluate(&u, true)?
             }
         };
-        let mut residuals = Vec::new();
+        let mut residuals: Vec<f64> = Vec::new();
+        let mut eta = 1e-2;
         for it in 0.. {
             let rn = self.free_norm(&ev.residual);
             let scale = ev.internal_norm.max(ctl.force_floor);
@@ -593,7 +596,15 @@ impl Solver {
                     rhs[e] = -ev.residual[d];
                 }
             }
-            self.solve_into(&mut rhs, rel, ctl)?;
+            // Forcing term, Eisenstat & Walker (SIAM J Sci Comput 17 (1996) 16) choice 2 with
+            // its safeguard: loose while Newton contracts slowly, tight in the quadratic range,
+            // and no tighter than the step needs to land a tenth below the tolerance.
+            if let [.., prev, _] = residuals[..] {
+                let safeguard = 0.9 * eta * eta;
+                eta = (0.9 * (rel / prev).powi(2)).max(if safeguard > 0.1 { safeguard } else { 0.0 });
+            }
+            eta = eta.min(0.1).max(0.1 * ctl.tolerance / rel).clamp(1e-13, 0.1);
+            self.solve_into(&mut rhs, eta, ctl)?;
             // Line search: halve the step while the residual grows (at most 3 times).
             let mut alpha = 1.0;
             let mut best: Option<(f64, Vec<f64>, Evaluation)> = None;
@@ -635,15 +646,11 @@ impl Solver {
         unreachable!("the Newton loop returns")
     }
 
-    /// Solves `K du = rhs` in place for one Newton step at relative residual `rel`. With
-    /// `ctl.krylov`, GMRES on the stored preconditioner (refreshed when it needed more than
-    /// `KRYLOV_REFRESH` iterations or failed; the LU is the last resort) to the relative
-    /// residual `eta = min(1e-2, rel)`, which keeps Newton's quadratic rate (Eisenstat &
-    /// Walker, SIAM J Sci Comput 17 (1996) 16), but no tighter than needed for the step to
-    /// land a tenth below the tolerance (`eta rel <= tol / 10`).
-    fn solve_into(&mut self, rhs: &mut [f64], rel: f64, ctl: &NewtonSettings) -> Result<(), IncrementError> {
+    /// Solves `K du = rhs` in place for one Newton step. With `ctl.krylov`, GMRES to the
+    /// relative residual `rtol` on the stored preconditioner (refreshed when it needed more
+    /// than `KRYLOV_REFRESH` iterations or failed; the LU is the last resort).
+    fn solve_into(&mut self, rhs: &mut [f64], rtol: f64, ctl: &NewtonSettings) -> Result<(), IncrementError> {
         if ctl.krylov {
-            let rtol = rel.min(1e-2).max(0.1 * ctl.tolerance / rel).clamp(1e-13, 0.1);
             let b = rhs.to_vec();
             for attempt in 0..2 {
                 if !self.linear.has_preconditioner() {

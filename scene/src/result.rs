@@ -164,6 +164,12 @@ pub struct Cost {
     pub steps: u64,
     /// Newton iterations (FEM; 0 for SPH).
     pub iterations: u64,
+    /// Krylov (GMRES) iterations of those Newton steps (FEM; 0 for SPH or direct solves).
+    #[serde(default)]
+    pub linear_iterations: u64,
+    /// Matrix factorisations: LU or the Krylov preconditioner's LDLᵀ (FEM; 0 for SPH).
+    #[serde(default)]
+    pub factorisations: u64,
     /// Particles (SPH) or elements (FEM).
     pub points: u64,
     /// Degrees of freedom (FEM; 2 x particles for SPH).

@@ -183,6 +183,8 @@ pub fn run_controlled(
             wall_s: wall_before + start.elapsed().as_secs_f64(),
             steps: sim.steps(),
             iterations: 0,
+            linear_iterations: 0,
+            factorisations: 0,
             points: n,
             dofs: 2 * n,
             peak_memory_bytes: ecap_scene::timers::peak_memory_bytes(),
