@@ -558,10 +558,10 @@ fn vertex_depth(r: &ecap_scene::RunResult) -> f64 {
 }
 
 /// Issue #11: at 0.25 mm the sharp inner corner stalled psi45 at 2.4 mm of stroke (a node
-/// at the vertex, the normal jumping between the walls). With the blended vertex and the
-/// first 3 mm complete and no node is deeper in the die than the penetration limit.
+/// at the vertex, the normal jumping between the walls). With the wall normals and the
+/// continuous penalty onset (contact module header) the first 3 mm complete, no node is
+/// deeper in the die than the penetration limit, and the vertex does not cut the billet.
 #[test]
-#[ignore = "0.25 mm over 3 mm: over 10 min on 2 shared cores; run with --ignored or `fem_ladder fagan2012-psi45 0.25 3`"]
 fn issue11_sharp_inner_corner_quarter_mm_passes_the_old_stall() {
     let case = resolve_case("fagan2012-psi45").unwrap();
     let mut scene = case.scene.clone();
@@ -597,7 +597,7 @@ proptest::proptest! {
     /// perfectly plastic or H = 4.65 sigma_y0), coarse mesh W/6, stroke 12 mm (the head
     /// past the corner).
     #[test]
-    #[ignore = "open: phi 60, psi 0, H 0 at W/6 fails at 1.67 mm (leading-face element inverted at the increment floor); see the FEM report"]
+    #[ignore = "open: phi 60, psi 0, H 0 at W/6 fails at 1.67 mm (Newton diverges at the 60-degree inner vertex); README Known limits"]
     fn issue11_random_dies_complete(phi in 60.0f64..150.0, psi_frac in 0.0f64..1.0, hard in proptest::bool::ANY) {
         let psi = psi_frac * (180.0 - phi);
         let h_mod = if hard { 4.65 * 400.0 } else { 0.0 };
@@ -685,7 +685,7 @@ fn fem_psi45_upper_bound_and_energy_balance_coarse() {
 
 /// The psi = 45 physics check at 0.25 mm (issue #11, part 6).
 #[test]
-#[ignore = "0.25 mm full stroke: tens of minutes on 2 cores; run by `--example fem_ladder`"]
+#[ignore = "0.25 mm full stroke: about 10 min on one core; run by `--example fem_ladder`"]
 fn fem_psi45_upper_bound_and_energy_balance_quarter_mm() {
     check_psi45_bound_and_energy(0.25);
 }
@@ -694,7 +694,7 @@ fn fem_psi45_upper_bound_and_energy_balance_quarter_mm() {
 /// second half within 1.5 % of the slip-line 2k W = 5,774 N/mm (Segal), and the ABCD
 /// strain within 2 % of the simple-shear value 2 / sqrt3 = 1.155.
 #[test]
-#[ignore = "0.25 mm full stroke: tens of minutes on 2 cores; run by `--example fem_ladder`"]
+#[ignore = "0.25 mm full stroke: about 10 min on one core; run by `--example fem_ladder`"]
 fn fem_psi0_slip_line_force_and_abcd_strain_quarter_mm() {
     let case = resolve_case("fagan2012-psi0").unwrap();
     let sc = &case.scene;
