@@ -101,7 +101,8 @@ pub fn encode<S: Serialize>(key: &str, method: Method, state: &S) -> Result<Vec<
 fn open(bytes: &[u8]) -> Result<(Head, &[u8]), String> {
     let n = MAGIC.len() + 32;
     if bytes.len() < n || &bytes[..MAGIC.len()] != MAGIC {
-        return Err(format!("not a checkpoint ({} bytes, no {} header)", bytes.len(), "ECAPCKPT"));
+        let magic = String::from_utf8_lossy(MAGIC);
+        return Err(format!("not a checkpoint ({} bytes, no {magic} header)", bytes.len()));
     }
     let body = &bytes[n..];
     if Sha256::digest(body).as_slice() != &bytes[MAGIC.len()..n] {
