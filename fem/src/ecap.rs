@@ -109,7 +109,9 @@ pub fn run_controlled(
     let mut solver = Solver::new(model)?;
     let ctl = NewtonSettings {
         tolerance: settings.newton_tolerance,
-        max_iterations: settings.max_newton_iterations,
+        // Inexact (GMRES) Newton steps: twice the case's budget of exact ones, since a loose
+        // forcing term trades a few more steps for much cheaper ones.
+        max_iterations: 2 * settings.max_newton_iterations,
         line_search: true,
         force_floor: 1e-6 * scene.material.yield_stress * scene.billet_width,
         krylov: true,
@@ -119,56 +121,54 @@ pub fn run_controlled(
     // Floor on the increment so a stalled run ends instead of crawling.
     let min_step = FLOOR_RATIO * max_step;
     let frame_strokes: Vec<f64> = scene.frames.iter().map(|f| f * stroke).collect();
-    let mut frames = Vec::new();
-    let mut history = vec![HistorySample::default()];
-    let mut next_frame = 0;
-    let mut s = 0.0;
-    let mut step = max_step;
-    let mut last_step = 0.0;
-    let mut last_dt = 1.0;
-    let mut cutbacks = 0;
-    let mut increments = 0u64;
     let mut failure: Option<String> = None;
     let tol_s = 1e-9 * stroke;
-    // Stall guard: attempts (solved or cut back) since the stroke last advanced by a whole
-    // largest increment; a recovery from the floor needs ≈ 35 growing successes.
-    let (mut anchor, mut attempts) = (0.0, 0usize);
-    // A resumed run goes on from its last converged increment (issue 14).
-    let mut wall_before = 0.0;
-    if let Some(FemState { solver: state, pressing }) = resume {
+    // A resumed run goes on from its last converged increment (issue 14). The stall guard
+    // counts attempts (solved or cut back) since the stroke last advanced by a whole largest
+    // increment; a recovery from the floor needs ≈ 35 growing successes.
+    let (state, mut p) = match resume {
+        Some(FemState { solver: state, pressing }) => (Some(state), pressing),
+        None => (
+            None,
+            Pressing {
+                frames: Vec::new(),
+                history: vec![HistorySample::default()],
+                next_frame: 0,
+                s: 0.0,
+                step: max_step,
+                last_step: 0.0,
+                last_dt: 1.0,
+                cutbacks: 0,
+                increments: 0,
+                anchor: 0.0,
+                attempts: 0,
+                wall_s: 0.0,
+            },
+        ),
+    };
+    if let Some(state) = state {
         state.restore(&mut solver)?;
-        Pressing {
-            frames,
-            history,
-            next_frame,
-            s,
-            step,
-            last_step,
-            last_dt,
-            cutbacks,
-            increments,
-            anchor,
-            attempts,
-            wall_s: wall_before,
-        } = pressing;
     }
-    while s < stroke - tol_s {
-        attempts += 1;
-        if s - anchor >= max_step {
-            (anchor, attempts) = (s, 0);
-        } else if attempts > STALL_ATTEMPTS {
+    let wall_before = p.wall_s;
+    while p.s < stroke - tol_s {
+        p.attempts += 1;
+        if p.s - p.anchor >= max_step {
+            (p.anchor, p.attempts) = (p.s, 0);
+        } else if p.attempts > STALL_ATTEMPTS {
             failure = Some(format!(
-                "stalled at stroke {s:.4} mm: {STALL_ATTEMPTS} increments and cut-backs advanced it by only \
+                "stalled at stroke {:.4} mm: {STALL_ATTEMPTS} increments and cut-backs advanced it by only \
                  {:.3e} mm (less than one {max_step:.3e} mm increment)",
-                s - anchor
+                p.s,
+                p.s - p.anchor
             ));
             break;
         }
-        let target = (s + step).min(frame_strokes.get(next_frame).copied().unwrap_or(stroke)).min(stroke);
-        let ds = target - s;
+        let target =
+            (p.s + p.step).min(frame_strokes.get(p.next_frame).copied().unwrap_or(stroke)).min(stroke);
+        let ds = target - p.s;
         let prescribed = vec![-target; constrained.len()];
         // Extrapolate the last increment, except after repeated cut-backs (start afresh).
-        let predictor = if last_step > 0.0 && cutbacks < 2 { ds / last_step } else { 0.0 };
+        let predictor = if p.last_step > 0.0 && p.cutbacks < 2 { ds / p.last_step } else { 0.0 };
         let outcome = solver.increment(&prescribed, predictor, &ctl);
         let outcome = match outcome {
             Ok(rep) if rep.max_penetration > settings.max_penetration_ratio * h => Err((
@@ -184,10 +184,10 @@ pub fn run_controlled(
         };
         match outcome {
             Ok(rep) => {
-                increments += 1;
+                p.increments += 1;
                 let force = -solver.reaction(&constrained);
-                let prev = *history.last().unwrap_or(&HistorySample::default());
-                history.push(HistorySample {
+                let prev = *p.history.last().unwrap_or(&HistorySample::default());
+                p.history.push(HistorySample {
                     stroke_mm: target,
                     force_n_per_mm: force,
                     kinetic: 0.0,
@@ -195,23 +195,23 @@ pub fn run_controlled(
                     external_work: prev.external_work + 0.5 * (prev.force_n_per_mm + force) * ds,
                 });
                 let motion = scene.piston_motion();
-                last_dt = (motion.time_at(target) - motion.time_at(s)).max(f64::MIN_POSITIVE);
-                s = target;
-                last_step = ds;
-                cutbacks = 0;
+                p.last_dt = (motion.time_at(target) - motion.time_at(p.s)).max(f64::MIN_POSITIVE);
+                p.s = target;
+                p.last_step = ds;
+                p.cutbacks = 0;
                 if rep.iterations <= 6 {
-                    step = (step * GROWTH).min(max_step);
+                    p.step = (p.step * GROWTH).min(max_step);
                 } else if rep.iterations <= 12 {
-                    step = (step * RECOVERY).min(max_step);
+                    p.step = (p.step * RECOVERY).min(max_step);
                 }
-                if next_frame < frame_strokes.len() && (s - frame_strokes[next_frame]).abs() <= tol_s {
+                if p.next_frame < frame_strokes.len() && (p.s - frame_strokes[p.next_frame]).abs() <= tol_s {
                     let t = Instant::now();
-                    frames.push(frame(&solver, s, stroke, last_dt));
+                    p.frames.push(frame(&solver, p.s, stroke, p.last_dt));
                     solver.timers.add(stage::STRESS, t.elapsed().as_secs_f64());
-                    next_frame += 1;
+                    p.next_frame += 1;
                 }
                 progress.update(
-                    s,
+                    p.s,
                     stroke,
                     &format!(
                         "F {force:.0} N/mm, {} Newton iterations, {} contacts",
@@ -221,20 +221,8 @@ pub fn run_controlled(
                 // The runner is polled once per accepted increment (issue 14).
                 let directive = control.poll();
                 if directive != Directive::Continue {
-                    let pressing = Pressing {
-                        frames: frames.clone(),
-                        history: history.clone(),
-                        next_frame,
-                        s,
-                        step,
-                        last_step,
-                        last_dt,
-                        cutbacks,
-                        increments,
-                        anchor,
-                        attempts,
-                        wall_s: wall_before + wall.elapsed().as_secs_f64(),
-                    };
+                    let pressing =
+                        Pressing { wall_s: wall_before + wall.elapsed().as_secs_f64(), ..p.clone() };
                     control.checkpoint(&FemState { solver: SolverState::of(&solver), pressing });
                     if directive == Directive::Stop {
                         return Ok(Outcome::Stopped);
@@ -245,11 +233,15 @@ pub fn run_controlled(
                 // Cut back until the floor: halvings, then quarterings once `max_cutbacks`
                 // consecutive halvings have not got through (adaptive depth).
                 if ds > min_step * (1.0 + 1e-9) {
-                    cutbacks += 1;
+                    p.cutbacks += 1;
                     let w = worst.map_or(String::new(), |w| format!(" (node {})", w.node));
-                    progress.update(s, stroke, &format!("cut-back {cutbacks} of {ds:.3e} mm: {reason}{w}"));
-                    let factor = if cutbacks > settings.max_cutbacks { 0.25 } else { 0.5 };
-                    step = (factor * ds).max(min_step);
+                    progress.update(
+                        p.s,
+                        stroke,
+                        &format!("cut-back {} of {ds:.3e} mm: {reason}{w}", p.cutbacks),
+                    );
+                    let factor = if p.cutbacks > settings.max_cutbacks { 0.25 } else { 0.5 };
+                    p.step = (factor * ds).max(min_step);
                     continue;
                 }
                 let at = worst.map_or(String::new(), |w| {
@@ -260,7 +252,8 @@ pub fn run_controlled(
                     )
                 });
                 failure = Some(format!(
-                    "at stroke {s:.4} mm (increment {ds:.3e} mm at the floor after {cutbacks} cut-backs): {reason}{at}"
+                    "at stroke {:.4} mm (increment {ds:.3e} mm at the floor after {} cut-backs): {reason}{at}",
+                    p.s, p.cutbacks
                 ));
                 break;
             }
@@ -269,12 +262,12 @@ pub fn run_controlled(
     let status = if failure.is_some() { Status::Failed } else { Status::Completed };
     if failure.is_some() {
         let t = Instant::now();
-        frames.push(frame(&solver, s, stroke, last_dt));
+        p.frames.push(frame(&solver, p.s, stroke, p.last_dt));
         solver.timers.add(stage::STRESS, t.elapsed().as_secs_f64());
     }
     let cost = Cost {
         wall_s: wall_before + wall.elapsed().as_secs_f64(),
-        steps: increments,
+        steps: p.increments,
         iterations: solver.iterations,
         linear_iterations: solver.krylov_iterations,
         factorisations: solver.factorisations,
@@ -291,11 +284,11 @@ pub fn run_controlled(
         status,
         reason: failure.unwrap_or_default(),
         stroke_mm: stroke,
-        stroke_reached_mm: s,
+        stroke_reached_mm: p.s,
         discretisation: Discretisation::Mesh { element_mm: h, cells },
         surfaces,
-        frames,
-        history,
+        frames: p.frames,
+        history: p.history,
         cost,
     })))
 }

@@ -1,13 +1,14 @@
-//! Sparse linear solves with faer: the pattern, the symbolic LU and the symbolic LDLᵀ of the
-//! preconditioner are built once per mesh
-//! (from the element connectivity of the free dofs) and reused for every Newton iteration.
+//! Sparse linear solves with faer for the Newton steps: the pattern and its symbolic
+//! analyses are built once per mesh (from the element connectivity of the free dofs) and
+//! reused for every Newton iteration, only the values are refilled.
 //!
-//! The tangent of the finite-strain F-bar element is not symmetric, so this is a partial-
-//! pivoting LU (COLAMD ordering). It is forced supernodal, and run sequentially below
-//! [`PARALLEL_DOFS`] unknowns: on the 4–7k dof meshes that is 4x faster than faer's
-//! default parallel choice, at 24k dofs the parallel factorisation is 1.6x faster than the
-//! sequential one (measured with `examples/fem_linear.rs`). The numeric storage and
-//! scratch are reused.
+//! Two solvers share the pattern. The tangent of the finite-strain F-bar element is not
+//! symmetric, so the direct solve is a partial-pivoting LU (COLAMD ordering), forced
+//! supernodal and sequential below [`PARALLEL_DOFS`] unknowns (on 4–7k dofs 4x faster than
+//! faer's parallel choice; at 24k dofs the parallel one is 1.6x faster, measured with
+//! `examples/fem_linear.rs`). The ECAP run solves by GMRES ([`crate::gmres`]) instead,
+//! preconditioned by the `LDLᵀ` of the symmetric part `(A + Aᵀ)/2` on an AMD ordering: a
+//! quarter of the LU's cost (25 against 101 ms at 24k dofs), built on first use.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
@@ -32,7 +33,8 @@ pub struct LinearSystem {
     factor_mem: MemBuffer,
     solve_mem: MemBuffer,
     par: Par,
-    preconditioner: Preconditioner,
+    /// Built on the first Krylov solve: LU-only models never pay for its analysis.
+    preconditioner: Option<Preconditioner>,
 }
 
 /// `LDLᵀ` of the symmetric part `(A + Aᵀ)/2` on an AMD ordering of the (structurally
@@ -71,7 +73,6 @@ impl LinearSystem {
                 .map_err(|e| SolveError(format!("LU scratch: {e:?}")))?;
         let solve_mem = MemBuffer::try_new(symbolic.solve_in_place_scratch::<f64>(1, Par::Seq))
             .map_err(|e| SolveError(format!("solve scratch: {e:?}")))?;
-        let preconditioner = Preconditioner::new(&matrix)?;
         Ok(LinearSystem {
             matrix,
             symbolic,
@@ -80,7 +81,7 @@ impl LinearSystem {
             factor_mem,
             solve_mem,
             par,
-            preconditioner,
+            preconditioner: None,
         })
     }
 
@@ -145,39 +146,48 @@ impl LinearSystem {
 
     /// Factorises the symmetric part of the current values (the preconditioner).
     pub fn factorise_preconditioner(&mut self) -> Result<(), SolveError> {
-        self.preconditioner.factorise(&self.matrix)
+        let p = match &mut self.preconditioner {
+            Some(p) => p,
+            empty => empty.insert(Preconditioner::new(&self.matrix)?),
+        };
+        p.factorise(&self.matrix)
     }
 
     /// Whether a preconditioner factorisation is stored.
     pub fn has_preconditioner(&self) -> bool {
-        self.preconditioner.factored
+        self.preconditioner.as_ref().is_some_and(|p| p.factored)
     }
 
-    /// Forgets the preconditioner (the next Krylov solve refactorises it).
+    /// Forgets the preconditioner's factorisation (the next Krylov solve refactorises it).
     pub fn drop_preconditioner(&mut self) {
-        self.preconditioner.factored = false;
+        if let Some(p) = &mut self.preconditioner {
+            p.factored = false;
+        }
     }
 
-    /// Solves `A x = b` in place by GMRES on the current values, preconditioned by the stored
+    /// Solves `A x = b` by GMRES on the current values, preconditioned by the stored
     /// symmetric-part factorisation, to `|b - A x| <= rtol |b|`; returns the iterations.
     pub fn solve_krylov(
         &mut self,
-        b: &mut [f64],
+        b: &[f64],
+        x: &mut [f64],
         rtol: f64,
         max_iterations: usize,
     ) -> Result<usize, crate::gmres::NotConverged> {
-        let rhs = b.to_vec();
         let Self { matrix, preconditioner, .. } = self;
+        let Some(preconditioner) = preconditioner.as_mut().filter(|p| p.factored) else {
+            return Err(crate::gmres::NotConverged { relative_residual: f64::NAN, iterations: 0 });
+        };
         let its = crate::gmres::solve(
-            &rhs,
             b,
+            x,
             rtol,
             max_iterations,
             max_iterations,
-            |x, y| mul(matrix, x, y),
+            |v, y| mul(matrix, v, y),
             |v| preconditioner.apply(v),
         )?;
-        if b.iter().all(|v| v.is_finite()) {
+        if x.iter().all(|v| v.is_finite()) {
             Ok(its)
         } else {
             Err(crate::gmres::NotConverged { relative_residual: f64::NAN, iterations: its })

@@ -598,12 +598,13 @@ impl Solver {
             }
             // Forcing term, Eisenstat & Walker (SIAM J Sci Comput 17 (1996) 16) choice 2 with
             // its safeguard: loose while Newton contracts slowly, tight in the quadratic range,
-            // and no tighter than the step needs to land a tenth below the tolerance.
+            // never looser than the residual itself (which keeps the local rate quadratic), and
+            // no tighter than the step needs to land a tenth below the tolerance.
             if let [.., prev, _] = residuals[..] {
                 let safeguard = 0.9 * eta * eta;
                 eta = (0.9 * (rel / prev).powi(2)).max(if safeguard > 0.1 { safeguard } else { 0.0 });
             }
-            eta = eta.min(0.1).max(0.1 * ctl.tolerance / rel).clamp(1e-13, 0.1);
+            eta = eta.min(0.1).min(rel.max(1e-6)).max(0.1 * ctl.tolerance / rel).clamp(1e-13, 0.1);
             self.solve_into(&mut rhs, eta, ctl)?;
             // Line search: halve the step while the residual grows (at most 3 times).
             let mut alpha = 1.0;
@@ -647,12 +648,14 @@ impl Solver {
     }
 
     /// Solves `K du = rhs` in place for one Newton step. With `ctl.krylov`, GMRES to the
-    /// relative residual `rtol` on the stored preconditioner (refreshed when it needed more
-    /// than `KRYLOV_REFRESH` iterations or failed; the LU is the last resort).
+    /// relative residual `rtol` on the stored preconditioner (dropped after it needed more
+    /// than `KRYLOV_REFRESH` iterations); a failure on a reused preconditioner retries on a
+    /// fresh one, and the LU is the last resort.
     fn solve_into(&mut self, rhs: &mut [f64], rtol: f64, ctl: &NewtonSettings) -> Result<(), IncrementError> {
         if ctl.krylov {
             let b = rhs.to_vec();
-            for attempt in 0..2 {
+            let reused = self.linear.has_preconditioner();
+            for _ in 0..1 + usize::from(reused) {
                 if !self.linear.has_preconditioner() {
                     let tf = std::time::Instant::now();
                     let ok = self.linear.factorise_preconditioner();
@@ -661,28 +664,24 @@ impl Solver {
                     if ok.is_err() {
                         break;
                     }
-                } else if attempt == 1 {
-                    break;
                 }
                 let ts = std::time::Instant::now();
-                let out = self.linear.solve_krylov(rhs, rtol, KRYLOV_MAX);
+                let out = self.linear.solve_krylov(&b, rhs, rtol, KRYLOV_MAX);
                 self.timers.add(stage::SOLVE, ts.elapsed().as_secs_f64());
-                match out {
-                    Ok(its) => {
-                        self.krylov_iterations += its as u64;
-                        self.iterations += 1;
-                        if its > KRYLOV_REFRESH {
-                            self.linear.drop_preconditioner();
-                        }
-                        return Ok(());
-                    }
-                    Err(e) => {
-                        self.krylov_iterations += e.iterations as u64;
-                        self.linear.drop_preconditioner();
-                        rhs.copy_from_slice(&b);
-                    }
+                let its = match out {
+                    Ok(its) => its,
+                    Err(e) => e.iterations,
+                };
+                self.krylov_iterations += its as u64;
+                if out.is_err() || its > KRYLOV_REFRESH {
+                    self.linear.drop_preconditioner();
+                }
+                if out.is_ok() {
+                    self.iterations += 1;
+                    return Ok(());
                 }
             }
+            rhs.copy_from_slice(&b);
         }
         let tf = std::time::Instant::now();
         self.linear.factorise().map_err(|e| IncrementError::Linear(e.0))?;
