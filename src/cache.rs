@@ -177,6 +177,20 @@ pub fn list(dir: &Path) -> Result<Vec<Listed>> {
     Ok(out)
 }
 
+/// Every `*.ckpt` checkpoint in `dir` with its size, sorted by file name.
+pub fn checkpoints(dir: &Path) -> Vec<(PathBuf, u64)> {
+    let mut out: Vec<(PathBuf, u64)> = std::fs::read_dir(dir)
+        .map(|read| {
+            read.flatten()
+                .filter(|e| e.path().extension().is_some_and(|x| x == "ckpt"))
+                .map(|e| (e.path(), e.metadata().map(|m| m.len()).unwrap_or(0)))
+                .collect()
+        })
+        .unwrap_or_default();
+    out.sort();
+    out
+}
+
 /// Removes the entries no current source can produce (stale revision or schema, unreadable),
 /// the checkpoints no current source wrote or whose run is stored, and any temporary files
 /// left by interrupted writes; returns what was removed.

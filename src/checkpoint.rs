@@ -168,6 +168,18 @@ pub fn remove(dir: &Path, key: &str) -> Result<()> {
     }
 }
 
+/// A checkpoint file's head and the stroke its state reached, for `cache list` (the
+/// digest is checked; the revision is not, so a stale checkpoint still describes itself).
+pub fn inspect(p: &Path) -> Result<(Head, f64), String> {
+    let bytes = std::fs::read(p).map_err(|e| e.to_string())?;
+    let (head, rest) = open(&bytes)?;
+    let stroke = match head.method {
+        Method::Sph => postcard::from_bytes::<ecap_sph::SphState>(rest).map(|s| Resumable::stroke_mm(&s)),
+        Method::Fem => postcard::from_bytes::<ecap_fem::FemState>(rest).map(|s| Resumable::stroke_mm(&s)),
+    };
+    Ok((head, stroke.map_err(|e| format!("unreadable state: {e}"))?))
+}
+
 /// Whether the checkpoint file at `p` was written by this binary's solver revision (an
 /// unreadable one is not).
 pub fn current(p: &Path) -> bool {

@@ -2,7 +2,8 @@
 
 use anyhow::Result;
 
-/// Prints key, case, method, resolution, status, wall time and size of every entry.
+/// Prints key, case, method, resolution, status, wall time and size of every entry, then the
+/// checkpoints of unfinished runs with the stroke each reached.
 pub fn list() -> Result<()> {
     let dir = crate::cache::default_dir();
     let entries = crate::cache::list(&dir)?;
@@ -25,6 +26,24 @@ pub fn list() -> Result<()> {
                 if l.current() { "yes" } else { "no (stale source)" }
             ),
             Err(why) => println!("{}: unreadable ({why})", l.path.display()),
+        }
+    }
+    let checkpoints = crate::cache::checkpoints(&dir);
+    if !checkpoints.is_empty() {
+        println!("checkpoints of unfinished runs ({}; the same run resumes from its own)", checkpoints.len());
+        println!("{:<32} {:<6} {:>10} {:>9} current", "key", "method", "stroke_mm", "size_kB");
+    }
+    for (path, bytes) in &checkpoints {
+        match crate::checkpoint::inspect(path) {
+            Ok((head, stroke)) => println!(
+                "{:<32} {:<6} {:>10.3} {:>9.0} {}",
+                head.key,
+                head.method.name(),
+                stroke,
+                *bytes as f64 / 1024.0,
+                if crate::checkpoint::current(path) { "yes" } else { "no (stale source)" }
+            ),
+            Err(why) => println!("{}: unreadable ({why})", path.display()),
         }
     }
     Ok(())

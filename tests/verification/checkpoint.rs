@@ -161,7 +161,16 @@ fn issue14_a_damaged_checkpoint_is_reported_and_ignored() {
     let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("damaged-checkpoint");
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
+    // `cache list` describes a good checkpoint (key, method, the stroke its state reached)
+    // and says why a damaged one is unreadable.
+    std::fs::write(checkpoint::path(&dir, &key), &good).unwrap();
+    let state = checkpoint::decode::<ecap_fem::FemState>(&good, &key, Method::Fem).unwrap();
+    let (head, stroke) = checkpoint::inspect(&checkpoint::path(&dir, &key)).unwrap();
+    assert_eq!((head.key.as_str(), head.method, stroke), (key.as_str(), Method::Fem, state.stroke_mm()));
+    assert!(stroke > 0.0, "three increments in, at {stroke} mm");
+    assert_eq!(ecap_bench::cache::checkpoints(&dir).len(), 1);
     std::fs::write(checkpoint::path(&dir, &key), &good[..good.len() / 2]).unwrap();
+    assert!(checkpoint::inspect(&checkpoint::path(&dir, &key)).unwrap_err().contains("digest"));
     assert!(matches!(
         checkpoint::load::<ecap_fem::FemState>(&dir, &key, Method::Fem),
         checkpoint::Found::Corrupt(_)
