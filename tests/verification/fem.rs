@@ -597,7 +597,7 @@ proptest::proptest! {
     /// perfectly plastic or H = 4.65 sigma_y0), coarse mesh W/6, stroke 12 mm (the head
     /// past the corner).
     #[test]
-    #[ignore = "open: phi 60, psi 0, H 0 at W/6 fails at 1.67 mm (Newton diverges at the 60-degree inner vertex); README Known limits"]
+    #[ignore = "open: phi 60, psi 0 meets the phantom wall of dies below 90 deg (fix lands with the next solver revision); with it, phi 119, psi 22.5 fails at 3.94 mm (node 0 on the outer arc end); README Known limits"]
     fn issue11_random_dies_complete(phi in 60.0f64..150.0, psi_frac in 0.0f64..1.0, hard in proptest::bool::ANY) {
         let psi = psi_frac * (180.0 - phi);
         let h_mod = if hard { 4.65 * 400.0 } else { 0.0 };
