@@ -94,7 +94,7 @@ impl Estimate {
             "{:.digits$} ± {:.1} % ({order}{})",
             self.value,
             100.0 * self.gci_fine,
-            if self.asymptotic { "" } else { ", not in the asymptotic range" }
+            if self.asymptotic { "" } else { ", not asymptotic" }
         )
     }
 }
