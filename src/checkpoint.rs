@@ -45,6 +45,13 @@ pub struct Head {
     pub revision: String,
 }
 
+impl Head {
+    /// Whether this binary's solver revision wrote it (same layout and revision).
+    pub fn current(&self) -> bool {
+        self.layout == LAYOUT && self.revision == revision(self.method)
+    }
+}
+
 /// A solver state a checkpoint can hold.
 pub trait Resumable: Serialize + DeserializeOwned + Sync {
     /// Piston travel reached, mm.
@@ -183,9 +190,7 @@ pub fn inspect(p: &Path) -> Result<(Head, f64), String> {
 /// Whether the checkpoint file at `p` was written by this binary's solver revision (an
 /// unreadable one is not).
 pub fn current(p: &Path) -> bool {
-    std::fs::read(p)
-        .ok()
-        .is_some_and(|b| open(&b).is_ok_and(|(h, _)| h.layout == LAYOUT && h.revision == revision(h.method)))
+    std::fs::read(p).ok().is_some_and(|b| open(&b).is_ok_and(|(h, _)| h.current()))
 }
 
 /// A run stopped by a signal: its checkpoint resumes it (exit [`EXIT_STOPPED`]).

@@ -41,7 +41,7 @@ pub fn list() -> Result<()> {
                 head.method.name(),
                 stroke,
                 *bytes as f64 / 1024.0,
-                if crate::checkpoint::current(path) { "yes" } else { "no (stale source)" }
+                if head.current() { "yes" } else { "no (stale source)" }
             ),
             Err(why) => println!("{}: unreadable ({why})", path.display()),
         }

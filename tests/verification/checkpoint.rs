@@ -168,6 +168,7 @@ fn issue14_a_damaged_checkpoint_is_reported_and_ignored() {
     let (head, stroke) = checkpoint::inspect(&checkpoint::path(&dir, &key)).unwrap();
     assert_eq!((head.key.as_str(), head.method, stroke), (key.as_str(), Method::Fem, state.stroke_mm()));
     assert!(stroke > 0.0, "three increments in, at {stroke} mm");
+    assert!(head.current(), "this binary wrote it");
     assert_eq!(ecap_bench::cache::checkpoints(&dir).len(), 1);
     std::fs::write(checkpoint::path(&dir, &key), &good[..good.len() / 2]).unwrap();
     assert!(checkpoint::inspect(&checkpoint::path(&dir, &key)).unwrap_err().contains("digest"));
