@@ -226,7 +226,7 @@ impl Die {
         let entry_side = side <= 0.0;
         let in_entry = entry_side && p[0] >= -w && p[0] <= 0.0;
         let d_exit = dot(p, self.exit_normal);
-        let in_exit = !entry_side && d_exit >= 0.0 && d_exit <= w && dot(p, self.exit_dir) >= -w;
+        let in_exit = !entry_side && d_exit >= 0.0 && d_exit <= w;
         let mut inside = in_entry || in_exit;
         if inside && self.psi > 0.0 {
             // Cut the cap between the arc and the sharp corner.

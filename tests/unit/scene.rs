@@ -449,3 +449,25 @@ fn issue12_an_old_tip_tolerance_is_rejected_with_a_pointer_to_tip_depth_w() {
     let c = Case::parse(&with("front_distance_w = 0.03\n", ""), "g.toml").expect("valid");
     assert_eq!(c.file.gate.front_distance_w, None);
 }
+
+/// Issue #11 (random dies): below phi = 90° the exit channel's strip reaches past `along = -W`
+/// on the exit side of the corner bisector; the die once counted that triangle as die
+/// material, a phantom wall that both methods pressed into. The channel near the bisector is
+/// inside, and a billet with a square lower face rests with its inner end on the exit's
+/// outer wall, at `y0 = -W / sin(phi)`.
+#[test]
+fn issue11_a_die_below_ninety_degrees_has_no_phantom_wall() {
+    for phi_deg in [60.0f64, 75.0, 89.0] {
+        let phi = phi_deg.to_radians();
+        let d = Die::new(W, phi, 0.0, 0.0);
+        let corner = d.geometry().sharp_outer_corner_mm;
+        // Just on the exit side of the bisector, near the outer corner.
+        let n = d.exit_cross();
+        let p = [0.9 * corner[0] + 0.05 * n[0], 0.9 * corner[1] + 0.05 * n[1]];
+        assert!(d.contains(p), "phi {phi_deg}: {p:?} near the bisector lies in the channel");
+        assert!(d.distance(p) < 0.0, "phi {phi_deg}: signed distance {} at {p:?}", d.distance(p));
+        let y0 = ecap_scene::validate::resting_height(&d, W);
+        let expected = -W / phi.sin();
+        assert!((y0 - expected).abs() < 1e-6 * W, "phi {phi_deg}: rests at {y0} mm, not {expected}");
+    }
+}
