@@ -94,6 +94,9 @@ pub struct DieContact {
     n_exit: Vec2,
     /// Radius of the outer arc, mm.
     arc_radius: f64,
+    /// The arc's ends on the entry and the exit outer walls (the sharp corner when psi = 0).
+    arc_end_entry: Vec2,
+    arc_end_exit: Vec2,
 }
 
 impl DieContact {
@@ -101,8 +104,16 @@ impl DieContact {
     pub fn new(die: Die, blend: f64) -> Self {
         let c = die.exit_cross();
         let blend = if die.r_inner > 0.0 { 0.0 } else { blend.max(0.0) };
-        let arc_radius = die.geometry().arc_radius_mm;
-        DieContact { n_entry: [1.0, 0.0], n_exit: [-c[0], -c[1]], arc_radius, die, blend }
+        let g = die.geometry();
+        DieContact {
+            n_entry: [1.0, 0.0],
+            n_exit: [-c[0], -c[1]],
+            arc_radius: g.arc_radius_mm,
+            arc_end_entry: g.arc_end_entry_mm,
+            arc_end_exit: g.arc_end_exit_mm,
+            die,
+            blend,
+        }
     }
 
     /// The blend length in mm.
@@ -121,13 +132,17 @@ impl DieContact {
         if q[0].abs() < tol && q[1] >= -tol {
             normals.push([1.0, 0.0]);
         }
-        if (q[0] + w).abs() < tol {
+        // The outer walls only from the arc's ends on: within `tol` of a wall's line but on
+        // the arc (up to sqrt(2 R tol) from its end), the arc's normal is the right one, and
+        // taking the wall's there made the force jump under node 0 at the arc's end.
+        let [end_entry, end_exit] = [self.arc_end_entry, self.arc_end_exit];
+        if (q[0] + w).abs() < tol && q[1] >= end_entry[1] - tol {
             normals.push([-1.0, 0.0]);
         }
         if across.abs() < tol && along >= -tol {
             normals.push([-c[0], -c[1]]);
         }
-        if (across - w).abs() < tol {
+        if (across - w).abs() < tol && along >= dot(end_exit, e) - tol {
             normals.push(c);
         }
         let r = self.arc_radius;
