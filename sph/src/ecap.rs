@@ -75,7 +75,23 @@ pub fn run(
 /// [`run`] that polls `control` after every step (checkpoint, stop) and starts from `resume`,
 /// a state an earlier run of the same scene and settings handed to its control: the result
 /// is then bitwise the uninterrupted run's, but for the wall times in its cost.
+///
+/// The run loop executes on a worker of the current rayon pool, so that the ten parallel
+/// regions of a step do not each hand their work to the pool and wait for it (called from
+/// outside a pool, each region cost a wake-up of a worker and a sleep of the caller).
 pub fn run_controlled(
+    scene: &Scene,
+    settings: &SphSettings,
+    case: &str,
+    progress: &dyn Progress,
+    control: &dyn Control<SphState>,
+    resume: Option<SphState>,
+) -> Result<Outcome, SphError> {
+    rayon::scope(|_| press(scene, settings, case, progress, control, resume))
+}
+
+/// The run loop of [`run_controlled`].
+fn press(
     scene: &Scene,
     settings: &SphSettings,
     case: &str,

@@ -100,8 +100,14 @@ pub fn setup(case: &RingsCase, settings: &SphSettings) -> Setup {
     Setup { material: case.material, settings: settings.clone(), body, walls: Vec::new() }
 }
 
-/// Runs the collision to the case's end time (or to a failure).
+/// Runs the collision to the case's end time (or to a failure), on a worker of the current
+/// rayon pool (as [`crate::ecap::run_controlled`]: no hand-over per parallel region).
 pub fn run(case: &RingsCase, settings: &SphSettings, progress: &dyn Progress) -> Result<RingsRun, SphError> {
+    rayon::scope(|_| collide(case, settings, progress))
+}
+
+/// The run loop of [`run`].
+fn collide(case: &RingsCase, settings: &SphSettings, progress: &dyn Progress) -> Result<RingsRun, SphError> {
     let start = Instant::now();
     let setup = setup(case, settings);
     let n = setup.body.len();
