@@ -405,7 +405,8 @@ fn sph_ecap_force_insensitive_to_piston_speed() {
 }
 
 /// Results do not depend on the thread count: a short ECAP run (1 mm spacing, 2 mm of
-/// stroke) on 1 and 2 threads is bitwise identical.
+/// stroke) on 1 and 2 threads is bitwise identical, and so is the run called from outside
+/// any pool (as the binary calls it: the run loop then moves onto a global-pool worker).
 #[test]
 fn sph_results_independent_of_thread_count() {
     let case = resolve_case("fagan2012-psi45").unwrap();
@@ -419,6 +420,10 @@ fn sph_results_independent_of_thread_count() {
         pool.install(|| ecap_sph::run(&scene, &settings, "threads", &Quiet).unwrap())
     };
     let (one, two) = (run(1), run(2));
+    assert!(rayon::current_thread_index().is_none(), "the test thread is not a pool worker");
+    let outside = ecap_sph::run(&scene, &settings, "threads", &Quiet).unwrap();
+    assert_eq!(one.frames, outside.frames, "frames differ when run from outside a pool");
+    assert_eq!(one.history, outside.history, "histories differ when run from outside a pool");
     assert_eq!((one.cost.threads, two.cost.threads), (1, 2));
     assert_eq!(one.status, Status::Completed, "{}", one.reason);
     assert_eq!(one.frames, two.frames, "frames differ between 1 and 2 threads");
