@@ -128,6 +128,15 @@ impl DieContact {
         let tol = 1e-9 * w;
         let (e, c) = (self.die.exit_axis(), self.die.exit_cross());
         let (along, across) = (dot(q, e), dot(q, c));
+        // The arc's ends are kinks: a node inside the die beyond one lies in the fan whose
+        // distance is to the end point itself, so its normal is the geometric `(p - q) / d`
+        // (taking the wall's there put a force that is not the distance's gradient under
+        // node 0 at the arc's end, and Newton crept along the wall until the increment floor).
+        if self.die.psi > 0.0
+            && [self.arc_end_entry, self.arc_end_exit].iter().any(|&v| norm(sub(q, v)) < tol)
+        {
+            return None;
+        }
         let mut normals: Vec<Vec2> = Vec::with_capacity(2);
         if q[0].abs() < tol && q[1] >= -tol {
             normals.push([1.0, 0.0]);

@@ -94,13 +94,6 @@ fn print_check(case: &Case) {
         g.sharp_outer_corner_mm[0],
         g.sharp_outer_corner_mm[1]
     );
-    if f.die.channel_angle_deg < 90.0 {
-        println!(
-            "  warning: below phi = 90° this build's die counts a triangle of the exit channel by the corner \
-             bisector as die material (a phantom wall both methods press into; the resting height is wrong \
-             too). Known limit, README; fixed with the next solver revision"
-        );
-    }
     println!("billet");
     println!(
         "  {} x {} mm, lower face at y0 = {:.3} mm ({}), piston starts at y = {:.3} mm",

@@ -590,14 +590,25 @@ fn issue11_sharp_psi0_coarse_completes() {
     assert!((mean / slip_line - 1.0).abs() < 0.1, "mean force {mean:.0} vs slip line {slip_line:.0} N/mm");
 }
 
+/// Issue #11 (random dies): at phi 119.26, psi 22.48 deg node 0 reached the exit end of the
+/// outer arc at 3.94 mm of stroke and Newton crept along the wall to the increment floor:
+/// inside the die beyond the arc's end the distance is to the end point, but the contact
+/// took the wall's normal there. The die completes its 12 mm stroke at W/6 elements.
+#[test]
+fn issue11_a_node_past_the_outer_arc_end_converges() {
+    let scene = variant(119.26, 22.48, 0.0, 12.0);
+    let r = run_at(&scene, scene.billet_width / 6.0, "issue11-arc-end");
+    assert_eq!(r.status, Status::Completed, "{}", r.reason);
+    assert!(finite_frames(&r));
+}
+
 proptest::proptest! {
-    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(6))]
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(40))]
 
     /// Issue #11: every valid die completes (phi in [60, 150] deg, psi in [0, 180 - phi],
     /// perfectly plastic or H = 4.65 sigma_y0), coarse mesh W/6, stroke 12 mm (the head
     /// past the corner).
     #[test]
-    #[ignore = "open: phi 60, psi 0 meets the phantom wall of dies below 90 deg (fix lands with the next solver revision); with it, phi 119, psi 22.5 fails at 3.94 mm (node 0 on the outer arc end); README Known limits"]
     fn issue11_random_dies_complete(phi in 60.0f64..150.0, psi_frac in 0.0f64..1.0, hard in proptest::bool::ANY) {
         let psi = psi_frac * (180.0 - phi);
         let h_mod = if hard { 4.65 * 400.0 } else { 0.0 };
