@@ -59,11 +59,17 @@ fn main() {
     let support = 2.0 * sim.smoothing_length();
     let before = mean_neighbours(sim.positions(), support, dx);
 
-    let t0 = Instant::now();
+    let (t0, cpu0) = (Instant::now(), cpu_seconds());
     for _ in 0..steps {
         sim.step(f64::INFINITY).expect("step");
     }
     let wall = t0.elapsed().as_secs_f64();
+    let threads = rayon::current_num_threads();
+    // CPU seconds of the loop over (wall x threads): how much of its cores a contended run got.
+    let cpu_share = match (cpu0, cpu_seconds()) {
+        (Some(a), Some(b)) => format!("{:.3}", (b - a) / (wall * threads as f64)),
+        _ => "nan".into(),
+    };
 
     let after = mean_neighbours(sim.positions(), support, dx);
     let eps = sim.plastic_strain();
@@ -72,9 +78,9 @@ fn main() {
     println!(
         "particles={} threads={} integrator={:?} k={} support_mm={support:.6} steps={steps} wall_s={wall:.4} \
          rate={:.4e} neighbours_start={before:.2} neighbours_end={after:.2} eps_p_mean={eps_mean:.4e} \
-         eps_p_max={eps_max:.4e} rebuilds={} sim_time_s={:.4e}",
+         eps_p_max={eps_max:.4e} rebuilds={} sim_time_s={:.4e} cpu_share={cpu_share}",
         sim.len(),
-        rayon::current_num_threads(),
+        threads,
         settings.integrator,
         settings.smoothing_ratio,
         (steps * sim.len() as u64) as f64 / wall,
@@ -91,4 +97,15 @@ fn mean_neighbours(x: &[[f64; 2]], radius: f64, dx: f64) -> f64 {
     let mut nl = NeighbourList::new(x.len(), radius, stride);
     nl.rebuild(x).expect("neighbour slots");
     2.0 * nl.count.iter().map(|&c| c as f64).sum::<f64>() / x.len() as f64
+}
+
+/// User plus system CPU seconds of this process, all threads (Linux `/proc/self/stat`, in
+/// USER_HZ = 100 ticks a second); `None` where that file is missing.
+fn cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // Fields after the command name, which is in parentheses and may contain spaces.
+    let rest = &stat[stat.rfind(')')? + 2..];
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let ticks = f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?;
+    Some(ticks / 100.0)
 }
