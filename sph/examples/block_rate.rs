@@ -4,8 +4,8 @@
 //!
 //! `--example block_rate -- [key=value ...]`: `n` (particles per side, 110), `dx` (mm,
 //! 0.25), `k` (h / dx; default the case's), `steps` (400), `rate` (1/s, 5000: the initial
-//! field v = rate (x - xc, -(y - yc))), `eps` (artificial stress), `integrator` (`pc` or
-//! `kdk`; default the case's). The material and every other setting are the bundled
+//! field v = rate (x - xc, -(y - yc))), `eps` (artificial stress), `integrator` (as in the
+//! case file: `predictor_corrector` or `kick_drift_kick`; default the case's). The material and every other setting are the bundled
 //! `fagan2012-psi45` case's. Only the step loop is timed (the set-up's neighbour list and
 //! first evaluation are not, as LAMMPS's loop time leaves out its set-up); threads are
 //! the rayon pool's (`RAYON_NUM_THREADS`). Prints one `key=value` line for the script.
@@ -13,6 +13,7 @@
 use ecap_scene::{Integrator, ResolutionName, resolve_case};
 use ecap_sph::cell_list::NeighbourList;
 use ecap_sph::{Body, Setup, Simulation};
+use serde::Deserialize;
 use std::time::Instant;
 
 fn main() {
@@ -24,11 +25,9 @@ fn main() {
         let (k, v) = kv.split_once('=').expect("key=value");
         match k {
             "integrator" => {
-                settings.integrator = match v {
-                    "pc" => Integrator::PredictorCorrector,
-                    "kdk" => Integrator::KickDriftKick,
-                    _ => panic!("integrator is pc or kdk"),
-                }
+                // The case file's spelling (`sph.integrator`), read by the schema's own parser.
+                let de = serde::de::value::StrDeserializer::<serde::de::value::Error>::new(v);
+                settings.integrator = Integrator::deserialize(de).expect("an sph.integrator name")
             }
             _ => {
                 let x: f64 = v.parse().expect("number");
