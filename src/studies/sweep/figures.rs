@@ -71,6 +71,8 @@ impl ErrorCostFigure {
         band: Option<f64>,
     ) -> Result<(), String> {
         let (tx0, tx1) = log_range(self.points.iter().map(|p| p.wall_s));
+        // Room on the right for the rung label drawn beside the costliest point.
+        let tx1 = tx1 * 2.5;
         let (ey0, ey1) = log_range(self.points.iter().filter_map(&pick).chain(band));
         let mut chart = ChartBuilder::on(area)
             .caption(title, (FONT, 17))
