@@ -5,10 +5,11 @@
 //! `--example block_rate -- [key=value ...]`: `n` (particles per side, 110), `dx` (mm,
 //! 0.25), `k` (h / dx; default the case's), `steps` (400), `rate` (1/s, 5000: the initial
 //! field v = rate (x - xc, -(y - yc))), `eps` (artificial stress), `integrator` (as in the
-//! case file: `predictor_corrector` or `kick_drift_kick`; default the case's). The material and every other setting are the bundled
-//! `fagan2012-psi45` case's. Only the step loop is timed (the set-up's neighbour list and
-//! first evaluation are not, as LAMMPS's loop time leaves out its set-up); threads are
-//! the rayon pool's (`RAYON_NUM_THREADS`). Prints one `key=value` line for the script.
+//! case file: `predictor_corrector` or `kick_drift_kick`; default the case's). The material
+//! and every other setting are the bundled `fagan2012-psi45` case's. Only the step loop is
+//! timed (the set-up's neighbour list and first evaluation are not, as LAMMPS's loop time
+//! leaves out its set-up); threads are the rayon pool's (`RAYON_NUM_THREADS`). Prints one
+//! `key=value` line for the script.
 
 use ecap_scene::{Integrator, ResolutionName, resolve_case};
 use ecap_sph::cell_list::NeighbourList;
