@@ -145,6 +145,10 @@ pub enum Integrator {
     /// stable to CFL ≈ 0.7.
     #[default]
     PredictorCorrector,
+    /// Störmer–Verlet with the density and stress as position-like variables: one pass
+    /// for the kinematics and one for the forces per step, the kernel evaluated once;
+    /// symplectic on the linear elastic wave system (no growth up to w dt = 2).
+    Verlet,
 }
 
 /// SPH numerics; every default states its unit and reason.
@@ -177,7 +181,8 @@ pub struct SphSettings {
     /// contact surfaces; false: the plain SPH sums).
     pub gradient_correction: bool,
     /// Time integrator (the predictor–corrector of SPEC §2; kick–drift–kick costs half per
-    /// step at the same CFL number but has half the stability margin).
+    /// step at the same CFL number but has half the stability margin; Störmer–Verlet costs
+    /// about half per step and does not amplify elastic waves).
     pub integrator: Integrator,
 }
 

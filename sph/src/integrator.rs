@@ -9,7 +9,8 @@
 //!   of the step are the next step's `f`, so a step costs one rate evaluation.
 //!
 //! `dt = C h / (c + |v|max)`. Every predicted deviator is returned to the yield surface;
-//! plastic strain and plastic work accumulate in the corrector only.
+//! plastic strain and plastic work accumulate in the corrector only. (The third scheme,
+//! Störmer–Verlet, has its own passes: [`crate::verlet`].)
 
 use crate::rates::Rate;
 use crate::state::State;
@@ -33,6 +34,7 @@ pub(crate) fn predict(
     let drift = match scheme {
         Integrator::PredictorCorrector => 0.0,
         Integrator::KickDriftKick => 0.5 * dt,
+        Integrator::Verlet => unreachable!("the Störmer–Verlet scheme steps in crate::verlet"),
     };
     let (x, v, rho, s) = (&now.x, &now.v, &now.rho, &now.s);
     pred.x

@@ -14,10 +14,12 @@ mod integrator;
 pub mod jaumann;
 pub mod kernel;
 pub mod monaghan1992_viscosity;
+mod pair_pass;
 mod rates;
 pub mod rings;
 pub mod simulation;
 mod state;
+mod verlet;
 pub mod walls;
 
 pub use body::{Body, Particles};

@@ -20,6 +20,7 @@ use crate::gray2001_artificial_stress::artificial_stress;
 use crate::jaumann::stress_rate;
 use crate::kernel::SmoothingKernel;
 use crate::monaghan1992_viscosity::viscosity;
+use crate::pair_pass::PairBuffers;
 use crate::state::State;
 use ecap_scene::Vec2;
 use rayon::prelude::*;
@@ -44,19 +45,19 @@ pub(crate) struct Rate {
 #[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct Prep {
     /// Position, mm.
-    x: Vec2,
+    pub x: Vec2,
     /// Velocity, mm/s.
-    v: Vec2,
+    pub v: Vec2,
     /// Density, t/mm³.
-    rho: f64,
+    pub rho: f64,
     /// Mass, t/mm.
-    m: f64,
+    pub m: f64,
     /// `m/rho`, mm².
-    vol: f64,
+    pub vol: f64,
     /// `(sigma/rho²) M^-1` (the gradient-corrected stress term), row-major `[xx, xy, yx, yy]`.
-    sr: [f64; 4],
+    pub sr: [f64; 4],
     /// Artificial stress `[xx, yy, xy]`.
-    ra: [f64; 3],
+    pub ra: [f64; 3],
 }
 
 /// Constants of the pair sums.
@@ -90,47 +91,45 @@ pub(crate) fn prepare(ph: &Physics, st: &State, mass: &[f64], minv_of: &[Rate], 
     let (x, v, rho, s) = (&st.x, &st.v, &st.rho, &st.s);
     prep.par_iter_mut().zip(minv_of.par_iter()).enumerate().with_min_len(512).for_each(|(a, (pr, old))| {
         let r = rho[a];
-        // Equation of state p = K (rho/rho0 - 1).
-        let p = ph.bulk * (r / ph.rho0 - 1.0);
-        let sig = [s[a][0] - p, s[a][1] - p, s[a][3]];
-        let inv_r2 = 1.0 / (r * r);
-        let [xx, yy, xy] = [sig[0] * inv_r2, sig[1] * inv_r2, sig[2] * inv_r2];
-        let m = if ph.correct { old.minv } else { IDENTITY };
-        *pr = Prep {
-            x: x[a],
-            v: v[a],
-            rho: r,
-            m: mass[a],
-            vol: mass[a] / r,
-            sr: [xx * m[0] + xy * m[2], xx * m[1] + xy * m[3], xy * m[0] + yy * m[2], xy * m[1] + yy * m[3]],
-            ra: if ph.eps_as > 0.0 { artificial_stress(sig, r, ph.eps_as) } else { [0.0; 3] },
-        };
+        let (sr, ra) = stress_terms(ph, r, s[a], old.minv);
+        *pr = Prep { x: x[a], v: v[a], rho: r, m: mass[a], vol: mass[a] / r, sr, ra };
     });
 }
 
-/// Particles per block of the symmetric pair pass: fixed, so the order of every sum, and
-/// the result, does not depend on the thread count.
-const BLOCK: usize = 256;
-
-/// The pair sums of one particle before the gradient correction.
-#[derive(Clone, Copy, Debug, Default)]
-struct Sums {
-    /// `sum m_b T_ab . grad_a W_ab`, mm/s².
-    acc: [f64; 2],
-    /// `sum m_b v_ab . grad_a W_ab`, t/mm³/s.
-    drho: f64,
-    /// Uncorrected velocity gradient, row-major, 1/s.
-    l: [f64; 4],
-    /// Correction matrix `M`, row-major.
-    mc: [f64; 4],
-    /// XSPH sum `sum (m_b/rho_ab) (v_b - v_a) W_ab`, mm/s.
-    xs: [f64; 2],
+/// The stress terms of the momentum sum of a particle of density `rho` and deviator `s`:
+/// `(sigma/rho²) M^-1` (`sigma = S - p I`, `p = K (rho/rho0 - 1)`; `minv` ignored with the
+/// correction off) and the artificial stress `R`.
+#[inline(always)]
+pub(crate) fn stress_terms(ph: &Physics, rho: f64, s: [f64; 4], minv: [f64; 4]) -> ([f64; 4], [f64; 3]) {
+    // Equation of state p = K (rho/rho0 - 1).
+    let p = ph.bulk * (rho / ph.rho0 - 1.0);
+    let sig = [s[0] - p, s[1] - p, s[3]];
+    let inv_r2 = 1.0 / (rho * rho);
+    let [xx, yy, xy] = [sig[0] * inv_r2, sig[1] * inv_r2, sig[2] * inv_r2];
+    let m = if ph.correct { minv } else { IDENTITY };
+    (
+        [xx * m[0] + xy * m[2], xx * m[1] + xy * m[3], xy * m[0] + yy * m[2], xy * m[1] + yy * m[3]],
+        if ph.eps_as > 0.0 { artificial_stress(sig, rho, ph.eps_as) } else { [0.0; 3] },
+    )
 }
 
-impl std::ops::AddAssign for Sums {
-    fn add_assign(&mut self, o: Sums) {
+/// The kinematic pair sums of one particle, before the gradient correction: what the
+/// continuity equation, the velocity gradient and XSPH need.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct KinSums {
+    /// `sum m_b v_ab . grad_a W_ab`, t/mm³/s.
+    pub drho: f64,
+    /// Uncorrected velocity gradient, row-major, 1/s.
+    pub l: [f64; 4],
+    /// Correction matrix `M`, row-major.
+    pub mc: [f64; 4],
+    /// XSPH sum `sum (m_b/rho_ab) (v_b - v_a) W_ab`, mm/s.
+    pub xs: [f64; 2],
+}
+
+impl std::ops::AddAssign for KinSums {
+    fn add_assign(&mut self, o: KinSums) {
         for i in 0..2 {
-            self.acc[i] += o.acc[i];
             self.xs[i] += o.xs[i];
         }
         self.drho += o.drho;
@@ -141,67 +140,161 @@ impl std::ops::AddAssign for Sums {
     }
 }
 
-/// One block's share of the symmetric pass: the sums its pairs `(a, b)`, `a` in the
-/// block and `b > a`, add to the particles `lo..hi`.
-#[derive(Debug, Default)]
-struct Block {
-    lo: usize,
-    hi: usize,
-    sums: Vec<Sums>,
+/// The momentum pair sum `sum m_b T_ab . grad_a W_ab` of one particle, mm/s².
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct AccSum(pub [f64; 2]);
+
+impl std::ops::AddAssign for AccSum {
+    fn add_assign(&mut self, o: AccSum) {
+        self.0[0] += o.0[0];
+        self.0[1] += o.0[1];
+    }
 }
 
-/// Work buffers of the symmetric pair pass, kept between evaluations.
-#[derive(Debug, Default)]
-pub(crate) struct PairBuffers {
-    blocks: Vec<Block>,
-    /// Per block j, the first block whose range reaches into block j.
-    first: Vec<usize>,
+/// All pair sums of one particle (one evaluation of the rates).
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Sums {
+    acc: AccSum,
+    kin: KinSums,
 }
+
+impl std::ops::AddAssign for Sums {
+    fn add_assign(&mut self, o: Sums) {
+        self.acc += o.acc;
+        self.kin += o.kin;
+    }
+}
+
+/// Work buffers of the rates' pair pass, kept between evaluations.
+pub(crate) type RateBuffers = PairBuffers<Sums>;
 
 /// The rates of every particle from its pair sums over the neighbours in `nl`, with
-/// deviators `s`. Each pair is evaluated once and added to both particles (the terms are
-/// symmetric or antisymmetric in a, b): blocks of `BLOCK` particles sum their pairs with
-/// `b > a` into private buffers in parallel, and every particle then adds the buffers that
-/// reach it in block order (a fixed-order reduction).
+/// deviators `s`: one symmetric pass ([`crate::pair_pass`]) of the kinematic and the
+/// momentum terms of every pair.
 pub(crate) fn pair_pass(
     ph: &Physics,
     nl: &NeighbourList,
     prep: &[Prep],
     s: &[[f64; 4]],
     rates: &mut [Rate],
-    buf: &mut PairBuffers,
+    buf: &mut RateBuffers,
 ) {
     let n = prep.len();
-    let nb = n.div_ceil(BLOCK);
-    buf.blocks.resize_with(nb, Block::default);
-    buf.blocks.par_iter_mut().enumerate().for_each(|(k, blk)| {
-        let (lo, end) = (k * BLOCK, ((k + 1) * BLOCK).min(n));
-        let hi = (lo..end).flat_map(|a| nl.of(a).iter().map(|&b| b as usize + 1)).fold(end, usize::max);
-        blk.lo = lo;
-        blk.hi = hi;
-        blk.sums.clear();
-        blk.sums.resize(hi - lo, Sums::default());
-        for a in lo..end {
-            if ph.kernel.is_wendland() {
-                half_pair_sums::<true>(ph, a, nl.of(a), prep, &mut blk.sums, lo);
-            } else {
-                half_pair_sums::<false>(ph, a, nl.of(a), prep, &mut blk.sums, lo);
+    let mut unit = vec![(); RateBuffers::blocks_of(n)];
+    buf.sweep(
+        n,
+        &mut unit,
+        |lo, end, _| reach(nl, lo, end),
+        |lo, end, sums, _| {
+            for a in lo..end {
+                if ph.kernel.is_wendland() {
+                    half_pair_sums::<true>(ph, a, nl.of(a), prep, sums, lo);
+                } else {
+                    half_pair_sums::<false>(ph, a, nl.of(a), prep, sums, lo);
+                }
             }
-        }
-    });
-    buf.first.clear();
-    buf.first.extend((0..nb).map(|j| (0..=j).find(|&k| buf.blocks[k].hi > j * BLOCK).unwrap_or(j)));
-    let (blocks, first) = (&buf.blocks, &buf.first);
+        },
+    );
+    let buf = &*buf;
     rates.par_iter_mut().enumerate().with_min_len(256).for_each(|(i, out)| {
-        let j = i / BLOCK;
-        let mut sum = Sums::default();
-        for blk in &blocks[first[j]..=j] {
-            if i < blk.hi {
-                sum += blk.sums[i - blk.lo];
-            }
-        }
-        *out = finish(ph, &prep[i], s[i], sum);
+        *out = finish(ph, &prep[i], s[i], buf.total(i));
     });
+}
+
+/// One past the highest particle the pairs of particles `lo..end` in `nl` reach.
+pub(crate) fn reach(nl: &NeighbourList, lo: usize, end: usize) -> usize {
+    (lo..end).flat_map(|a| nl.of(a).iter().map(|&b| b as usize + 1)).fold(end, usize::max)
+}
+
+/// One pair (a, b) within the kernel support, as the pair terms read it.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Pair {
+    /// `x_a - x_b`, mm.
+    pub dx: Vec2,
+    /// `|x_a - x_b|²`, mm².
+    pub r2: f64,
+    /// `W_ab`, 1/mm².
+    pub w: f64,
+    /// `grad_a W_ab = W'(r)/r (x_a - x_b)`, 1/mm³.
+    pub grad: Vec2,
+    /// `v_a - v_b`, mm/s.
+    pub dv: Vec2,
+}
+
+impl Pair {
+    /// The pair of records `pa`, `pb` at `dx = x_a - x_b`, `r2 = |dx|²`, with the kernel
+    /// value `w` and `g = W'(r)/r`.
+    #[inline(always)]
+    pub fn new(pa: &Prep, pb: &Prep, dx: Vec2, r2: f64, w: f64, g: f64) -> Pair {
+        Pair { dx, r2, w, grad: [g * dx[0], g * dx[1]], dv: [pa.v[0] - pb.v[0], pa.v[1] - pb.v[1]] }
+    }
+}
+
+/// Adds pair (a, b)'s continuity, velocity-gradient, correction-matrix and XSPH terms to
+/// `own` (a's sums) and `ob` (b's).
+#[inline(always)]
+#[allow(clippy::needless_range_loop)] // components of a and b side by side
+pub(crate) fn kinematic_terms(
+    ph: &Physics,
+    pa: &Prep,
+    pb: &Prep,
+    pair: &Pair,
+    own: &mut KinSums,
+    ob: &mut KinSums,
+) {
+    let Pair { dx, w, grad, dv, .. } = *pair;
+    let (ma, mb, vola, volb) = (pa.m, pb.m, pa.vol, pb.vol);
+    // Continuity: drho_a/dt = sum m_b v_ab . grad W (the same sign for b).
+    let dvg = dv[0] * grad[0] + dv[1] * grad[1];
+    own.drho += mb * dvg;
+    ob.drho += ma * dvg;
+    // Velocity gradient L_ij = -sum (m_b/rho_b) v_ab,i grad_j W, and M likewise
+    // (both products change sign twice for b).
+    let d = [dv[0] * grad[0], dv[0] * grad[1], dv[1] * grad[0], dv[1] * grad[1]];
+    let x = [dx[0] * grad[0], dx[0] * grad[1], dx[1] * grad[0], dx[1] * grad[1]];
+    for i in 0..4 {
+        own.l[i] -= volb * d[i];
+        ob.l[i] -= vola * d[i];
+        own.mc[i] -= volb * x[i];
+        ob.mc[i] -= vola * x[i];
+    }
+    // XSPH: sum (m_b/rho_ab) (v_b - v_a) W_ab, antisymmetric.
+    if ph.xsph > 0.0 {
+        let k = w / (0.5 * (pa.rho + pb.rho));
+        for i in 0..2 {
+            own.xs[i] -= mb * k * dv[i];
+            ob.xs[i] += ma * k * dv[i];
+        }
+    }
+}
+
+/// Pair (a, b)'s momentum product `T_ab . grad_a W_ab` with
+/// `T_ab = sigma_a M_a^-1/rho_a² + sigma_b M_b^-1/rho_b² + (R_a + R_b) f_ab^n - Pi_ab I`;
+/// a gets `+m_b` times it, b `-m_a` (antisymmetric: momentum is conserved).
+#[inline(always)]
+pub(crate) fn momentum_term(ph: &Physics, pa: &Prep, pb: &Prep, pair: &Pair) -> Vec2 {
+    let Pair { dx, r2, w, grad, dv } = *pair;
+    // Monaghan viscosity and Gray artificial stress.
+    let vr = dv[0] * dx[0] + dv[1] * dx[1];
+    let pi = viscosity(vr, r2, ph.kernel.h(), ph.c, 0.5 * (pa.rho + pb.rho), ph.alpha, ph.beta);
+    let (mut txx, mut txy, mut tyx, mut tyy) =
+        (pa.sr[0] + pb.sr[0] - pi, pa.sr[1] + pb.sr[1], pa.sr[2] + pb.sr[2], pa.sr[3] + pb.sr[3] - pi);
+    if ph.eps_as > 0.0 {
+        let q = w * ph.inv_w_dx;
+        let f = match ph.n_as_int {
+            Some(4) => {
+                let q2 = q * q;
+                q2 * q2
+            }
+            Some(n) => q.powi(n),
+            None => q.powf(ph.n_as),
+        };
+        txx += f * (pa.ra[0] + pb.ra[0]);
+        tyy += f * (pa.ra[1] + pb.ra[1]);
+        txy += f * (pa.ra[2] + pb.ra[2]);
+        tyx += f * (pa.ra[2] + pb.ra[2]);
+    }
+    [txx * grad[0] + txy * grad[1], tyx * grad[0] + tyy * grad[1]]
 }
 
 /// Adds the pairs `(a, b)`, `b > a`, of particle `a` to both particles' sums in `sums`
@@ -217,7 +310,7 @@ fn half_pair_sums<const WENDLAND: bool>(
     lo: usize,
 ) {
     let pa = &prep[a];
-    let (xa, va, ra, ma, vola) = (pa.x, pa.v, pa.rho, pa.m, pa.vol);
+    let (xa, ma) = (pa.x, pa.m);
     let h = ph.kernel.h();
     let support2 = 4.0 * h * h;
     let mut own = Sums::default();
@@ -229,69 +322,26 @@ fn half_pair_sums<const WENDLAND: bool>(
         if r2 >= support2 {
             continue;
         }
-        let r = r2.sqrt();
-        let (w, g) = ph.kernel.eval_in_support::<WENDLAND>(r);
-        let grad = [g * dx[0], g * dx[1]];
-        let dv = [va[0] - pb.v[0], va[1] - pb.v[1]];
-        let (mb, volb) = (pb.m, pb.vol);
-        // Continuity: drho_a/dt = sum m_b v_ab . grad W (the same sign for b).
-        let dvg = dv[0] * grad[0] + dv[1] * grad[1];
-        // Velocity gradient L_ij = -sum (m_b/rho_b) v_ab,i grad_j W, and M likewise
-        // (both products change sign twice for b).
-        let d = [dv[0] * grad[0], dv[0] * grad[1], dv[1] * grad[0], dv[1] * grad[1]];
-        let x = [dx[0] * grad[0], dx[0] * grad[1], dx[1] * grad[0], dx[1] * grad[1]];
-        // Monaghan viscosity and Gray artificial stress.
-        let vr = dv[0] * dx[0] + dv[1] * dx[1];
-        let pi = viscosity(vr, r2, h, ph.c, 0.5 * (ra + pb.rho), ph.alpha, ph.beta);
-        let (mut txx, mut txy, mut tyx, mut tyy) =
-            (pa.sr[0] + pb.sr[0] - pi, pa.sr[1] + pb.sr[1], pa.sr[2] + pb.sr[2], pa.sr[3] + pb.sr[3] - pi);
-        if ph.eps_as > 0.0 {
-            let q = w * ph.inv_w_dx;
-            let f = match ph.n_as_int {
-                Some(4) => {
-                    let q2 = q * q;
-                    q2 * q2
-                }
-                Some(n) => q.powi(n),
-                None => q.powf(ph.n_as),
-            };
-            txx += f * (pa.ra[0] + pb.ra[0]);
-            tyy += f * (pa.ra[1] + pb.ra[1]);
-            txy += f * (pa.ra[2] + pb.ra[2]);
-            tyx += f * (pa.ra[2] + pb.ra[2]);
-        }
-        // Momentum: dv_a/dt = sum m_b (sigma_a/rho_a² + sigma_b/rho_b² + ...) . grad W,
-        // antisymmetric: b gets -m_a times the same product.
-        let tg = [txx * grad[0] + txy * grad[1], tyx * grad[0] + tyy * grad[1]];
+        let (w, g) = ph.kernel.eval_in_support::<WENDLAND>(r2.sqrt());
+        let pair = Pair::new(pa, pb, dx, r2, w, g);
         let ob = &mut sums[b - lo];
-        own.drho += mb * dvg;
-        ob.drho += ma * dvg;
-        for i in 0..4 {
-            own.l[i] -= volb * d[i];
-            ob.l[i] -= vola * d[i];
-            own.mc[i] -= volb * x[i];
-            ob.mc[i] -= vola * x[i];
-        }
+        kinematic_terms(ph, pa, pb, &pair, &mut own.kin, &mut ob.kin);
+        // Momentum: dv_a/dt = sum m_b (sigma_a/rho_a² + sigma_b/rho_b² + ...) . grad W.
+        let tg = momentum_term(ph, pa, pb, &pair);
         for i in 0..2 {
-            own.acc[i] += mb * tg[i];
-            ob.acc[i] -= ma * tg[i];
-        }
-        if ph.xsph > 0.0 {
-            let k = w / (0.5 * (ra + pb.rho));
-            for i in 0..2 {
-                own.xs[i] -= mb * k * dv[i];
-                ob.xs[i] += ma * k * dv[i];
-            }
+            own.acc.0[i] += pb.m * tg[i];
+            ob.acc.0[i] -= ma * tg[i];
         }
     }
     sums[a - lo] += own;
 }
 
-/// The rates of particle `pa` (deviator `sa`) from its pair sums: the corrected velocity
-/// gradient and divergence, the XSPH velocity and the Jaumann stress rate.
+/// The corrected velocity gradient `L M^-1`, the continuity rate and `M^-1` of a particle of
+/// density `rho` from its kinematic sums (uncorrected, and `M^-1 = I`, with the correction
+/// off or a nearly singular `M`).
 #[inline(always)]
-fn finish(ph: &Physics, pa: &Prep, sa: [f64; 4], sum: Sums) -> Rate {
-    let Sums { acc, mut drho, mut l, mc, xs } = sum;
+pub(crate) fn corrected_gradient(ph: &Physics, rho: f64, k: &KinSums) -> ([f64; 4], f64, [f64; 4]) {
+    let (mut l, mut drho, mc) = (k.l, k.drho, k.mc);
     let mut minv = IDENTITY;
     if ph.correct {
         // Corrected gradient L M^-1: exact for linear velocity fields, also at the surface;
@@ -306,11 +356,20 @@ fn finish(ph: &Physics, pa: &Prep, sa: [f64; 4], sum: Sums) -> Rate {
                 l[2] * inv[0] + l[3] * inv[2],
                 l[2] * inv[1] + l[3] * inv[3],
             ];
-            drho = -pa.rho * (l[0] + l[3]);
+            drho = -rho * (l[0] + l[3]);
         }
     }
+    (l, drho, minv)
+}
+
+/// The rates of particle `pa` (deviator `sa`) from its pair sums: the corrected velocity
+/// gradient and divergence, the XSPH velocity and the Jaumann stress rate.
+#[inline(always)]
+fn finish(ph: &Physics, pa: &Prep, sa: [f64; 4], sum: Sums) -> Rate {
+    let (l, drho, minv) = corrected_gradient(ph, pa.rho, &sum.kin);
+    let xs = sum.kin.xs;
     Rate {
-        acc,
+        acc: sum.acc.0,
         vel: [pa.v[0] + ph.xsph * xs[0], pa.v[1] + ph.xsph * xs[1]],
         drho,
         ds: stress_rate(l, sa, ph.shear),
@@ -358,7 +417,7 @@ mod tests {
             .map(|k| [(k % nx) as f64 * dx + jitter(), (k / nx) as f64 * dx + jitter()])
             .collect();
         let n = x.len();
-        assert!(n > 4 * BLOCK, "several blocks");
+        assert!(n > 4 * crate::pair_pass::BLOCK, "several blocks");
         let state = State {
             v: x.iter().map(|p| [g[0] * p[0] + g[1] * p[1], g[2] * p[0] + g[3] * p[1]]).collect(),
             rho: (0..n).map(|_| ph.rho0 * (1.0 + jitter())).collect(),
@@ -373,7 +432,7 @@ mod tests {
         let old = vec![Rate { minv: IDENTITY, ..Rate::default() }; n];
         prepare(&ph, &state, &mass, &old, &mut prep);
         let mut rates = vec![Rate::default(); n];
-        pair_pass(&ph, &nl, &prep, &state.s, &mut rates, &mut PairBuffers::default());
+        pair_pass(&ph, &nl, &prep, &state.s, &mut rates, &mut RateBuffers::default());
         let tr = g[0] + g[3];
         let (dxx, dyy, dxy) = (g[0], g[3], 0.5 * (g[1] + g[2]));
         let want = [

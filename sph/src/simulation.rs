@@ -1,7 +1,8 @@
 //! The elastoplastic SPH system and its step loop (SPEC §2): the particle state, the
 //! rates of a stage ([`crate::rates`]), wall contact ([`crate::contact`]) and the time
-//! integrator ([`crate::integrator`]), with the energy integrals, the stability checks and
-//! the stage timers.
+//! integrators (the predictor–corrector and kick–drift–kick of [`crate::integrator`], the
+//! Störmer–Verlet of [`crate::verlet`]), with the energy integrals, the stability checks
+//! and the stage timers.
 
 use crate::SphError;
 use crate::body::Particles;
@@ -9,8 +10,9 @@ use crate::cell_list::NeighbourList;
 use crate::contact::{Clearance, wall_contact};
 use crate::integrator;
 use crate::kernel::SmoothingKernel;
-use crate::rates::{IDENTITY, PairBuffers, Physics, Rate, pair_pass, prepare};
+use crate::rates::{IDENTITY, Physics, Rate, RateBuffers, pair_pass, prepare};
 use crate::state::State;
+use crate::verlet;
 use crate::walls::{CONTACT_DAMPING_RATIO, ContactLaw, Wall};
 use ecap_scene::vec2::norm;
 use ecap_scene::{Integrator, Material, SphSettings, StageTimers, Vec2};
@@ -114,14 +116,16 @@ pub struct Simulation {
     eps_p: Vec<f64>,
     /// The predicted state.
     pred: State,
-    /// Rates at the start of the step and at the predicted state.
+    /// Rates at the start of the step and at the predicted state (Störmer–Verlet: of the
+    /// last step's end and of this step's).
     k1: Vec<Rate>,
     k2: Vec<Rate>,
-    /// Whether `k1` holds the rates of the kick–drift–kick's current state (false after
-    /// the velocities were set from outside).
+    /// Whether `k1` holds the rates of the current state for the kick–drift–kick or the
+    /// Störmer–Verlet (false after the velocities were set from outside).
     k1_current: bool,
     prep: Vec<crate::rates::Prep>,
-    pair_buffers: PairBuffers,
+    pair_buffers: RateBuffers,
+    passes: verlet::Passes,
     wall_force1: Vec<f64>,
     wall_force2: Vec<f64>,
     clearance: Vec<Clearance>,
@@ -207,7 +211,8 @@ impl Simulation {
             k2: vec![Rate::default(); n],
             k1_current: false,
             prep: vec![Default::default(); n],
-            pair_buffers: PairBuffers::default(),
+            pair_buffers: RateBuffers::default(),
+            passes: verlet::Passes::default(),
             wall_force1: vec![0.0; n * nw],
             wall_force2: vec![0.0; n * nw],
             clearance: vec![Clearance::UNKNOWN; n * nw],
@@ -228,6 +233,10 @@ impl Simulation {
             timers: [0.0; 5],
         };
         sim.rebuild_neighbours().map_err(|f| SphError::Settings(f.reason))?;
+        if sim.integrator == Integrator::Verlet {
+            sim.verlet_refresh().map_err(|f| SphError::Settings(f.reason))?;
+            return Ok(sim);
+        }
         // One evaluation of the initial state gives every particle its correction matrix.
         for k in &mut sim.k2 {
             k.minv = IDENTITY;
@@ -352,43 +361,17 @@ impl Simulation {
         let t1 = Instant::now();
         self.timers[Stage::Search as usize] += (t1 - t0).as_secs_f64();
 
-        // Stage 1 at (x, v, rho, S) and time t (kick–drift–kick: the last step's end).
-        let kdk = self.integrator == Integrator::KickDriftKick;
-        if !(kdk && self.k1_current) {
-            self.evaluate(false, self.t)?;
+        let carry = self.integrator != Integrator::PredictorCorrector;
+        if self.integrator == Integrator::Verlet {
+            self.verlet_step(dt)?;
+        } else {
+            self.heun_step(dt)?;
         }
-        let tp = Instant::now();
-        integrator::predict(
-            self.integrator,
-            dt,
-            &self.material,
-            &self.now,
-            &self.eps_p,
-            &self.k1,
-            &mut self.pred,
-        );
-        self.timers[Stage::Integrate as usize] += tp.elapsed().as_secs_f64();
-        // Stage 2 at the predicted state and time t + dt.
-        self.evaluate(true, self.t + dt)?;
-        let tc = Instant::now();
-        integrator::correct(
-            self.integrator,
-            dt,
-            &self.material,
-            &self.k1,
-            &self.k2,
-            &self.mass,
-            &self.pred.x,
-            &mut self.now,
-            &mut self.eps_p,
-            &mut self.plastic_increment,
-        );
-        self.timers[Stage::Stress as usize] += tc.elapsed().as_secs_f64();
-
         let t2 = Instant::now();
         let nw = self.walls.len();
         for w in 0..nw {
-            // Heun: the force acting over the step is the mean of the two stages.
+            // The force acting over the step is the mean of the two stages (Heun) or of the
+            // step's two ends (the trapezoid of the kicks: kick–drift–kick, Störmer–Verlet).
             let f1: f64 = self.wall_force1.iter().skip(w).step_by(nw).sum();
             let f2: f64 = self.wall_force2.iter().skip(w).step_by(nw).sum();
             let f = 0.5 * (f1 + f2);
@@ -397,7 +380,7 @@ impl Simulation {
             self.wall_work[w] += f * ds;
             self.external_work += f * ds;
         }
-        if kdk {
+        if carry {
             // The rates at the step's end start the next step.
             std::mem::swap(&mut self.k1, &mut self.k2);
             std::mem::swap(&mut self.wall_force1, &mut self.wall_force2);
@@ -465,6 +448,137 @@ impl Simulation {
         Ok(())
     }
 
+    /// One predictor–corrector or kick–drift–kick step ([`crate::integrator`]): the rates
+    /// at the predicted state into `k2`, the corrected state into `now`.
+    fn heun_step(&mut self, dt: f64) -> Result<(), Failure> {
+        // Stage 1 at (x, v, rho, S) and time t (kick–drift–kick: the last step's end).
+        let kdk = self.integrator == Integrator::KickDriftKick;
+        if !(kdk && self.k1_current) {
+            self.evaluate(false, self.t)?;
+        }
+        let tp = Instant::now();
+        integrator::predict(
+            self.integrator,
+            dt,
+            &self.material,
+            &self.now,
+            &self.eps_p,
+            &self.k1,
+            &mut self.pred,
+        );
+        self.timers[Stage::Integrate as usize] += tp.elapsed().as_secs_f64();
+        // Stage 2 at the predicted state and time t + dt.
+        self.evaluate(true, self.t + dt)?;
+        let tc = Instant::now();
+        integrator::correct(
+            self.integrator,
+            dt,
+            &self.material,
+            &self.k1,
+            &self.k2,
+            &self.mass,
+            &self.pred.x,
+            &mut self.now,
+            &mut self.eps_p,
+            &mut self.plastic_increment,
+        );
+        self.timers[Stage::Stress as usize] += tc.elapsed().as_secs_f64();
+
+        Ok(())
+    }
+
+    /// One Störmer–Verlet step ([`crate::verlet`], steps 1–5 of its scheme) from the rates of
+    /// the last step's end in `k1`; this step's end rates into `k2`.
+    fn verlet_step(&mut self, dt: f64) -> Result<(), Failure> {
+        if !self.k1_current {
+            self.verlet_refresh()?;
+        }
+        let t0 = Instant::now();
+        // Steps 1–2: v_{n+1/2} = v_n + dt/2 a_n; x_{n+1} = x_n + dt u_{n+1/2}.
+        verlet::kick_drift(dt, &mut self.now, &self.k1, &self.mass, &mut self.prep);
+        let t1 = Instant::now();
+        // Step 3, pass A at (x_{n+1}, v_{n+1/2}): L, M, drho/dt, XSPH; the kernel kept.
+        verlet::kinematic_pass(&self.phys, &self.neighbours, &self.prep, &mut self.passes);
+        let t2 = Instant::now();
+        // Step 3: rho_{n+1} = rho_n + dt drho/dt; S_{n+1} = return(S_n + dt dS/dt(L, S_n)).
+        verlet::update(
+            &self.phys,
+            &self.material,
+            Some(dt),
+            &self.passes,
+            &mut self.now,
+            &mut self.eps_p,
+            &mut self.plastic_increment,
+            &mut self.prep,
+            &mut self.k2,
+        );
+        let t3 = Instant::now();
+        // Step 4, pass B at x_{n+1}: a_{n+1} from sigma_{n+1}, M^-1_{n+1} and Pi(v_{n+1/2}).
+        verlet::force_pass(&self.phys, &self.prep, &mut self.passes, &mut self.k2);
+        let t4 = Instant::now();
+        // Step 4: the walls' contact at (x_{n+1}, v_{n+1/2}, t_{n+1}).
+        let (now, t) = (&self.now, self.t + dt);
+        let contact = self.contact;
+        apply_contact(
+            &self.walls,
+            contact,
+            self.spacing,
+            &now.x,
+            &now.v,
+            &self.mass,
+            t,
+            &mut self.k2,
+            &mut self.wall_force2,
+            &mut self.clearance,
+        )?;
+        let t5 = Instant::now();
+        // Step 5: v_{n+1} = v_{n+1/2} + dt/2 a_{n+1}.
+        verlet::kick(dt, &mut self.now.v, &self.k2);
+        let t6 = Instant::now();
+        self.timers[Stage::Integrate as usize] += (t1 - t0).as_secs_f64() + (t6 - t5).as_secs_f64();
+        self.timers[Stage::Assembly as usize] += (t2 - t1).as_secs_f64() + (t4 - t3).as_secs_f64();
+        self.timers[Stage::Stress as usize] += (t3 - t2).as_secs_f64();
+        self.timers[Stage::Contact as usize] += (t5 - t4).as_secs_f64();
+        Ok(())
+    }
+
+    /// The Störmer–Verlet rates of the current state `(x_n, v_n, rho_n, S_n)` at time `t`
+    /// into `k1` (passes A and B without a step: before the first step, or after the
+    /// velocities were set from outside).
+    fn verlet_refresh(&mut self) -> Result<(), Failure> {
+        let t0 = Instant::now();
+        verlet::gather(&self.now, &self.mass, &mut self.prep);
+        verlet::kinematic_pass(&self.phys, &self.neighbours, &self.prep, &mut self.passes);
+        verlet::update(
+            &self.phys,
+            &self.material,
+            None,
+            &self.passes,
+            &mut self.now,
+            &mut self.eps_p,
+            &mut self.plastic_increment,
+            &mut self.prep,
+            &mut self.k1,
+        );
+        verlet::force_pass(&self.phys, &self.prep, &mut self.passes, &mut self.k1);
+        let now = &self.now;
+        let r = apply_contact(
+            &self.walls,
+            self.contact,
+            self.spacing,
+            &now.x,
+            &now.v,
+            &self.mass,
+            self.t,
+            &mut self.k1,
+            &mut self.wall_force1,
+            &mut self.clearance,
+        );
+        self.timers[Stage::Assembly as usize] += t0.elapsed().as_secs_f64();
+        self.k1_current = true;
+        r
+    }
+
     fn rebuild_neighbours(&mut self) -> Result<(), Failure> {
         self.rebuilds += 1;
         self.displacement = 0.0;
@@ -491,9 +605,10 @@ impl Simulation {
         pair_pass(&self.phys, &self.neighbours, &self.prep, &st.s, rates, &mut self.pair_buffers);
         let t2 = Instant::now();
         let forces = if predicted { &mut self.wall_force2 } else { &mut self.wall_force1 };
-        let worst = wall_contact(
+        let r = apply_contact(
             &self.walls,
             self.contact,
+            self.spacing,
             &st.x,
             &st.v,
             &self.mass,
@@ -506,17 +621,7 @@ impl Simulation {
         self.timers[Stage::Stress as usize] += (t1 - t0).as_secs_f64();
         self.timers[Stage::Assembly as usize] += (t2 - t1).as_secs_f64();
         self.timers[Stage::Contact as usize] += (t3 - t2).as_secs_f64();
-        if let Some((d, a)) = worst
-            && d > 0.5 * self.spacing
-        {
-            return Err(Failure {
-                reason: format!(
-                    "particle {a} is {d:.4} mm inside a wall (tolerance {:.4} mm) at t = {t:.6e} s",
-                    0.5 * self.spacing
-                ),
-            });
-        }
-        Ok(())
+        r
     }
 
     /// Simulated time, s.
@@ -640,6 +745,36 @@ impl Simulation {
         }
         t
     }
+}
+
+/// The walls' contact forces on particles at `x` moving at `v` at time `t`, added to
+/// `rates` (the normal force per particle and wall into `forces`); a particle centre more
+/// than `spacing/2` inside a wall is a failure.
+#[allow(clippy::too_many_arguments)]
+fn apply_contact(
+    walls: &[Wall],
+    law: ContactLaw,
+    spacing: f64,
+    x: &[Vec2],
+    v: &[Vec2],
+    mass: &[f64],
+    t: f64,
+    rates: &mut [Rate],
+    forces: &mut [f64],
+    clearance: &mut [Clearance],
+) -> Result<(), Failure> {
+    let worst = wall_contact(walls, law, x, v, mass, t, rates, forces, clearance);
+    if let Some((d, a)) = worst
+        && d > 0.5 * spacing
+    {
+        return Err(Failure {
+            reason: format!(
+                "particle {a} is {d:.4} mm inside a wall (tolerance {:.4} mm) at t = {t:.6e} s",
+                0.5 * spacing
+            ),
+        });
+    }
+    Ok(())
 }
 
 fn kinetic_energy(mass: &[f64], v: &[Vec2]) -> f64 {

@@ -1,0 +1,354 @@
+//! Störmer–Verlet time integration (`sph.integrator = "verlet"`; Verlet 1967, in the
+//! velocity form of Swope et al. 1982) with the density and the deviatoric stress as
+//! position-like variables: two half kicks of the velocity around one update of
+//! everything else, one pass of each kind over the neighbour pairs per step.
+//!
+//! One step from `(x_n, v_n, rho_n, S_n)` and the acceleration `a_n` of the last step:
+//! 1. kick: `v_{n+1/2} = v_n + dt/2 a_n`;
+//! 2. drift: `x_{n+1} = x_n + dt u_{n+1/2}`, `u = v_{n+1/2} + eps X_n` with `X_n` the
+//!    XSPH sum `sum_b (m_b/rho_ab) (v_b - v_a) W_ab` of the last pass A (at `x_n`,
+//!    `v_{n-1/2}`: lagged half a step, so the drift needs no pass of its own; XSPH is off
+//!    by default);
+//! 3. pass A at `(x_{n+1}, v_{n+1/2}, rho_n)`: velocity gradient `L`, correction matrix
+//!    `M`, continuity rate and XSPH sum (the sums of [`crate::rates`]); then
+//!    `rho_{n+1} = rho_n + dt drho/dt` and `S_{n+1} = return(S_n + dt dS/dt(L M^-1, S_n))`
+//!    (Jaumann rate; Wilkins radial return with hardening, plastic strain and plastic work
+//!    accumulated here);
+//! 4. pass B at `x_{n+1}`: `a_{n+1}` from `sigma_{n+1} = S_{n+1} - p(rho_{n+1}) I` with the
+//!    current `M^-1` (pass A's), the artificial stress of `sigma_{n+1}`, the Monaghan
+//!    viscosity of `v_{n+1/2}`, and the wall contact at `(x_{n+1}, v_{n+1/2}, t_{n+1})`;
+//! 5. kick: `v_{n+1} = v_{n+1/2} + dt/2 a_{n+1}`.
+//!
+//! Why: on the linear elastic wave system (`v' = div sigma / rho`, `sigma' = C : grad v`)
+//! steps 1–5 are the Störmer–Verlet scheme with `sigma` as the position, which is
+//! symplectic: each mode's amplification is `|g| = 1` up to `w dt = 2` (Heun's is
+//! `(1 + (w dt)^4/4)^(1/2)`, 1.0010 at `w dt = 0.3`; the kick–drift–kick of
+//! [`crate::integrator`] grows faster still), so nothing but the viscosity damps and
+//! nothing grows. Positions do not move between passes A and B, so pass A keeps each
+//! pair within the kernel support with its `W_ab` and `W'(r)/r` (block by block, in
+//! neighbour-list order) and pass B reads them instead of evaluating the kernel again.
+//! Both passes are symmetric, each pair once, with the fixed-order reduction of
+//! [`crate::pair_pass`]: results do not depend on the thread count.
+
+use crate::cell_list::NeighbourList;
+use crate::jaumann::stress_rate;
+use crate::pair_pass::PairBuffers;
+use crate::rates::{
+    AccSum, KinSums, Pair, Physics, Prep, Rate, corrected_gradient, kinematic_terms, momentum_term, reach,
+    stress_terms,
+};
+use crate::state::State;
+use ecap_scene::wilkins_return::radial_return;
+use ecap_scene::{Material, Vec2};
+use rayon::prelude::*;
+
+/// The pairs of one block within the kernel support, in neighbour-list order, with their
+/// kernel values: written by pass A, read by pass B.
+#[derive(Debug, Default)]
+struct PairCache {
+    /// One past the highest particle the block's pairs reach.
+    hi: usize,
+    /// Where each particle's pairs start in `b` and `wg` (one entry more than particles).
+    start: Vec<u32>,
+    /// The other particle of each pair.
+    b: Vec<u32>,
+    /// `(W_ab, W'(r_ab)/r_ab)` of each pair.
+    wg: Vec<[f64; 2]>,
+}
+
+/// Work buffers of the two passes, kept between steps.
+#[derive(Debug, Default)]
+pub(crate) struct Passes {
+    kin: PairBuffers<KinSums>,
+    acc: PairBuffers<AccSum>,
+    cache: Vec<PairCache>,
+}
+
+/// Steps 1–2 for every particle: the kick `v += dt/2 a_n`, the drift `x += dt u`, and the
+/// particle records of pass A (`x_{n+1}`, `v_{n+1/2}`, `rho_n`). `start` holds the last
+/// step's rates (`acc = a_n`, `vel` the XSPH correction `eps X_n`).
+pub(crate) fn kick_drift(dt: f64, st: &mut State, start: &[Rate], mass: &[f64], prep: &mut [Prep]) {
+    let h = 0.5 * dt;
+    let State { x, v, rho, .. } = st;
+    x.par_iter_mut().zip(v.par_iter_mut()).zip(prep.par_iter_mut()).enumerate().with_min_len(512).for_each(
+        |(a, ((x, v), pr))| {
+            let k = &start[a];
+            // Kick: v_{n+1/2} = v_n + dt/2 a_n.
+            *v = [v[0] + h * k.acc[0], v[1] + h * k.acc[1]];
+            // Drift: x_{n+1} = x_n + dt (v_{n+1/2} + eps X_n).
+            *x = [x[0] + dt * (v[0] + k.vel[0]), x[1] + dt * (v[1] + k.vel[1])];
+            *pr = record(*x, *v, rho[a], mass[a], pr);
+        },
+    );
+}
+
+/// The particle records of pass A at the current state (a refresh without a step).
+pub(crate) fn gather(st: &State, mass: &[f64], prep: &mut [Prep]) {
+    prep.par_iter_mut().enumerate().with_min_len(512).for_each(|(a, pr)| {
+        *pr = record(st.x[a], st.v[a], st.rho[a], mass[a], pr);
+    });
+}
+
+/// A particle record of pass A: position, velocity, density, mass and volume (the stress
+/// terms are pass B's, set by [`update`]).
+#[inline(always)]
+fn record(x: Vec2, v: Vec2, rho: f64, m: f64, old: &Prep) -> Prep {
+    Prep { x, v, rho, m, vol: m / rho, ..*old }
+}
+
+/// Step 3, pass A: the kinematic sums of every particle at the records `prep`, and each
+/// block's pairs within the kernel support with their kernel values for pass B.
+pub(crate) fn kinematic_pass(ph: &Physics, nl: &NeighbourList, prep: &[Prep], p: &mut Passes) {
+    let n = prep.len();
+    let Passes { kin, cache, .. } = p;
+    cache.resize_with(PairBuffers::<KinSums>::blocks_of(n), PairCache::default);
+    kin.sweep(
+        n,
+        cache,
+        |lo, end, _| reach(nl, lo, end),
+        |lo, end, sums, c| {
+            c.hi = lo + sums.len();
+            c.start.clear();
+            c.b.clear();
+            c.wg.clear();
+            for a in lo..end {
+                c.start.push(c.b.len() as u32);
+                if ph.kernel.is_wendland() {
+                    kinematic_pairs::<true>(ph, a, nl.of(a), prep, sums, lo, c);
+                } else {
+                    kinematic_pairs::<false>(ph, a, nl.of(a), prep, sums, lo, c);
+                }
+            }
+            c.start.push(c.b.len() as u32);
+        },
+    );
+}
+
+/// Pass A's pairs `(a, b)`, `b > a`, of particle `a`: their kinematic terms added to both
+/// particles' `sums` (indexed from `lo`), the pairs within the support kept in `c`.
+#[inline(always)]
+fn kinematic_pairs<const WENDLAND: bool>(
+    ph: &Physics,
+    a: usize,
+    nbrs: &[u32],
+    prep: &[Prep],
+    sums: &mut [KinSums],
+    lo: usize,
+    c: &mut PairCache,
+) {
+    let pa = &prep[a];
+    let h = ph.kernel.h();
+    let support2 = 4.0 * h * h;
+    let mut own = KinSums::default();
+    for &b in nbrs {
+        let pb = &prep[b as usize];
+        let dx = [pa.x[0] - pb.x[0], pa.x[1] - pb.x[1]];
+        let r2 = dx[0] * dx[0] + dx[1] * dx[1];
+        if r2 >= support2 {
+            continue;
+        }
+        // The kernel once per pair: grad_a W_ab = W'(r)/r (x_a - x_b), kept for pass B.
+        let (w, g) = ph.kernel.eval_in_support::<WENDLAND>(r2.sqrt());
+        c.b.push(b);
+        c.wg.push([w, g]);
+        // Continuity, L = -sum V_b v_ab (x) grad W, M = -sum V_b x_ab (x) grad W, XSPH.
+        let pair = Pair::new(pa, pb, dx, r2, w, g);
+        kinematic_terms(ph, pa, pb, &pair, &mut own, &mut sums[b as usize - lo]);
+    }
+    sums[a - lo] += own;
+}
+
+/// Step 3, the update of every particle from pass A's sums (`dt = None`: the rates of the
+/// current state only, nothing advanced): `rho_{n+1} = rho_n + dt drho/dt`,
+/// `S_{n+1} = return(S_n + dt dS/dt)`, plastic strain and plastic work `dwp`; then pass B's
+/// records (`rho_{n+1}`, `(sigma_{n+1}/rho²) M^-1` with the current `M^-1`, `R_{n+1}`) and
+/// `rates` (all but `acc`; `vel` is the XSPH correction `eps X` of the next drift).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn update(
+    ph: &Physics,
+    mat: &Material,
+    dt: Option<f64>,
+    p: &Passes,
+    st: &mut State,
+    eps_p: &mut [f64],
+    dwp: &mut [f64],
+    prep: &mut [Prep],
+    rates: &mut [Rate],
+) {
+    let (g, hmod, sy0) = (mat.shear_modulus(), mat.hardening_modulus, mat.yield_stress);
+    let kin = &p.kin;
+    st.rho
+        .par_iter_mut()
+        .zip(st.s.par_iter_mut())
+        .zip(eps_p.par_iter_mut())
+        .zip(dwp.par_iter_mut())
+        .zip(prep.par_iter_mut())
+        .zip(rates.par_iter_mut())
+        .enumerate()
+        .with_min_len(256)
+        .for_each(|(i, (((((rho, s), eps), dwp), pr), out))| {
+            let sum = kin.total(i);
+            // L M^-1 (Bonet & Lok), drho/dt = -rho_n tr(L M^-1), and M^-1 at x_{n+1}.
+            let (l, drho, minv) = corrected_gradient(ph, *rho, &sum);
+            // Jaumann rate dS/dt = 2G dev(D) + W S_n - S_n W.
+            let ds = stress_rate(l, *s, ph.shear);
+            if let Some(dt) = dt {
+                // Continuity: rho_{n+1} = rho_n + dt drho/dt.
+                *rho += dt * drho;
+                // Paper eqs. (1)–(6): S_{n+1} = Wilkins return of S_n + dt dS/dt.
+                let sy = sy0 + hmod * *eps;
+                let ret = radial_return(std::array::from_fn(|k| s[k] + dt * ds[k]), sy, g, hmod);
+                *s = ret.deviator;
+                *eps += ret.d_eps_p;
+                // Plastic dissipation (m/rho) (sigma_y + H d_eps_p/2) d_eps_p.
+                *dwp = pr.m / *rho * (sy + 0.5 * hmod * ret.d_eps_p) * ret.d_eps_p;
+            }
+            // Pass B's stress terms: p = K (rho/rho0 - 1), (sigma/rho²) M^-1, R.
+            let (sr, ra) = stress_terms(ph, *rho, *s, minv);
+            *pr = Prep { rho: *rho, vol: pr.m / *rho, sr, ra, ..*pr };
+            let xs = sum.xs;
+            *out = Rate { acc: out.acc, vel: [ph.xsph * xs[0], ph.xsph * xs[1]], drho, ds, minv };
+        });
+}
+
+/// Step 4, pass B: the momentum sum of every particle over the pairs pass A kept, into
+/// `rates[a].acc` (before the wall contact, which the caller adds).
+pub(crate) fn force_pass(ph: &Physics, prep: &[Prep], p: &mut Passes, rates: &mut [Rate]) {
+    let n = prep.len();
+    let Passes { acc, cache, .. } = p;
+    acc.sweep(
+        n,
+        cache,
+        |_, _, c| c.hi,
+        |lo, end, sums, c| {
+            for a in lo..end {
+                let pa = &prep[a];
+                let mut own = AccSum::default();
+                for k in c.start[a - lo] as usize..c.start[a - lo + 1] as usize {
+                    let (b, [w, g]) = (c.b[k] as usize, c.wg[k]);
+                    let pb = &prep[b];
+                    let dx = [pa.x[0] - pb.x[0], pa.x[1] - pb.x[1]];
+                    let r2 = dx[0] * dx[0] + dx[1] * dx[1];
+                    let pair = Pair::new(pa, pb, dx, r2, w, g);
+                    // Momentum: dv_a/dt = sum m_b T_ab . grad_a W_ab; b gets -m_a times it.
+                    let tg = momentum_term(ph, pa, pb, &pair);
+                    let ob = &mut sums[b - lo];
+                    own.0 = [own.0[0] + pb.m * tg[0], own.0[1] + pb.m * tg[1]];
+                    ob.0 = [ob.0[0] - pa.m * tg[0], ob.0[1] - pa.m * tg[1]];
+                }
+                sums[a - lo] += own;
+            }
+        },
+    );
+    let acc = &*acc;
+    rates.par_iter_mut().enumerate().with_min_len(256).for_each(|(i, out)| {
+        out.acc = acc.total(i).0;
+    });
+}
+
+/// Step 5 for every particle: the kick `v_{n+1} = v_{n+1/2} + dt/2 a_{n+1}`.
+pub(crate) fn kick(dt: f64, v: &mut [Vec2], end: &[Rate]) {
+    let h = 0.5 * dt;
+    v.par_iter_mut().zip(end.par_iter()).with_min_len(1024).for_each(|(v, k)| {
+        *v = [v[0] + h * k.acc[0], v[1] + h * k.acc[1]];
+    });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kernel::SmoothingKernel;
+    use crate::rates::{IDENTITY, RateBuffers, pair_pass, prepare};
+    use ecap_scene::Kernel;
+
+    /// Passes A and B over several blocks compute what the one-pass rates of the
+    /// predictor–corrector compute from the same state and correction matrix: the same
+    /// `M^-1`, continuity and stress rates and accelerations bitwise (the same pair terms in
+    /// the same order, pass B reading the kept pairs and kernel values), and the XSPH
+    /// correction `eps X` (the one-pass rate holds `v + eps X`) to round-off; for both
+    /// kernels, on a jittered lattice with jittered densities, masses, velocities and
+    /// stresses (some in tension, for the artificial stress).
+    #[test]
+    fn two_passes_reproduce_the_one_pass_rates() {
+        for kind in [Kernel::WendlandC2, Kernel::CubicSpline] {
+            let (dx, nx, ny) = (0.1, 30, 40);
+            let kernel = SmoothingKernel::new(kind, 1.3 * dx);
+            let ph = Physics {
+                kernel,
+                bulk: 150_000.0,
+                shear: 46_000.0,
+                rho0: 8.96e-9,
+                c: 4.5e6,
+                alpha: 1.0,
+                beta: 1.0,
+                eps_as: 0.3,
+                n_as: 4.0,
+                n_as_int: Some(4),
+                inv_w_dx: 1.0 / kernel.value(dx),
+                xsph: 0.5,
+                correct: true,
+            };
+            let mut seed = 11u64;
+            let mut u = || {
+                seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+            };
+            let n = nx * ny;
+            let x: Vec<Vec2> = (0..n)
+                .map(|k| [(k % nx) as f64 * dx + 0.2 * dx * u(), (k / nx) as f64 * dx + 0.2 * dx * u()])
+                .collect();
+            let st = State {
+                v: (0..n).map(|_| [1e3 * u(), 1e3 * u()]).collect(),
+                rho: (0..n).map(|_| ph.rho0 * (1.0 + 2e-3 * u())).collect(),
+                s: (0..n).map(|_| [300.0 * u(), 300.0 * u(), 300.0 * u(), 300.0 * u()]).collect(),
+                x,
+            };
+            let mass: Vec<f64> = (0..n).map(|_| ph.rho0 * dx * dx * (1.0 + 0.2 * u())).collect();
+            assert!(n > 4 * crate::pair_pass::BLOCK, "several blocks");
+            let mut nl = NeighbourList::new(n, kernel.support() * 1.1, 64);
+            nl.rebuild(&st.x).unwrap();
+
+            let mut passes = Passes::default();
+            let mut prep = vec![Prep::default(); n];
+            let mut two = vec![Rate::default(); n];
+            let mut st2 = st.clone();
+            gather(&st2, &mass, &mut prep);
+            kinematic_pass(&ph, &nl, &prep, &mut passes);
+            let mat = Material {
+                density: ph.rho0,
+                youngs_modulus: 124_000.0,
+                poisson_ratio: 0.33,
+                yield_stress: 400.0,
+                hardening_modulus: 0.0,
+            };
+            let (mut eps_p, mut dwp) = (vec![0.0; n], vec![0.0; n]);
+            update(&ph, &mat, None, &passes, &mut st2, &mut eps_p, &mut dwp, &mut prep, &mut two);
+            force_pass(&ph, &prep, &mut passes, &mut two);
+            assert_eq!(st2, st, "a refresh changes nothing");
+
+            let mut one = vec![Rate::default(); n];
+            let mut prep1 = vec![Prep::default(); n];
+            prepare(&ph, &st, &mass, &two, &mut prep1);
+            pair_pass(&ph, &nl, &prep1, &st.s, &mut one, &mut RateBuffers::default());
+            let mut corrected = 0;
+            for a in 0..n {
+                let (p, q) = (&one[a], &two[a]);
+                assert_eq!(
+                    (p.acc, p.drho, p.ds, p.minv),
+                    (q.acc, q.drho, q.ds, q.minv),
+                    "{kind:?} particle {a}"
+                );
+                corrected += usize::from(q.minv != IDENTITY);
+                for i in 0..2 {
+                    let want = p.vel[i] - st.v[a][i];
+                    assert!(
+                        (q.vel[i] - want).abs() <= 1e-9 * st.v[a][i].abs().max(1.0),
+                        "{kind:?} particle {a}: XSPH"
+                    );
+                }
+            }
+            assert!(corrected > n / 2, "the gradient correction must be exercised");
+            assert!(two.iter().any(|r| r.acc != [0.0; 2]) && two.iter().any(|r| r.vel != [0.0; 2]));
+        }
+    }
+}
