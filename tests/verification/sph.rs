@@ -599,10 +599,12 @@ fn issue13_verlet_matches_predictor_corrector_energy() {
 }
 
 /// Issue 13, linear stability: with the artificial viscosity and stress off, nothing damps
-/// the free elastic oscillation, and at CFL 0.5 the schemes that amplify the fast modes
-/// (kick–drift–kick, Heun) gain energy step by step; the symplectic Störmer–Verlet keeps the
-/// total energy within 2 % of its initial value over 3000 steps (about 25 periods of the
-/// breathing mode), and does so still at CFL 0.9, where the others blow up.
+/// the free elastic oscillation of [`free_oscillation`]. The symplectic Störmer–Verlet
+/// keeps the total energy within 2 % of its initial value over 3000 steps (about 25 periods
+/// of the breathing mode) at CFL 0.5 and still at 0.9 (measured: within 0.2 % and 0.6 %);
+/// the schemes that amplify every mode (Heun by `(1 + (w dt)^4/4)^(1/2)` per step, the
+/// kick–drift–kick faster) at CFL 0.5 more than double it (measured: both blow up, within
+/// 77 and 18 steps).
 #[test]
 fn issue13_verlet_does_not_amplify_undamped_waves() {
     use ecap_scene::Integrator;
@@ -617,20 +619,22 @@ fn issue13_verlet_does_not_amplify_undamped_waves() {
             ..settings(0.2)
         };
         let (e, _) = free_oscillation_with(s, steps);
-        let band = e.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &x| (lo.min(x), hi.max(x)));
+        let (lo, hi) = e.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &x| (lo.min(x), hi.max(x)));
         eprintln!(
-            "{integrator:?} at CFL {cfl}: {} steps, energy in [{:.5}, {:.5}] E0, last {:.5}",
+            "{integrator:?} at CFL {cfl}: {} steps, energy in [{lo:.5}, {hi:.5}] E0, last {:.5}",
             e.len(),
-            band.0,
-            band.1,
             e.last().unwrap_or(&f64::NAN)
         );
-        (e, band)
+        (e.len(), lo, hi)
     };
-    for integrator in [Integrator::Verlet, Integrator::KickDriftKick, Integrator::PredictorCorrector] {
-        for cfl in [0.5, 0.9] {
-            undamped(integrator, cfl);
-        }
+    for cfl in [0.5, 0.9] {
+        let (n, lo, hi) = undamped(Integrator::Verlet, cfl);
+        assert_eq!(n, steps, "Störmer–Verlet at CFL {cfl} stopped");
+        assert!(lo > 0.98 && hi < 1.02, "Störmer–Verlet at CFL {cfl}: energy in [{lo:.4}, {hi:.4}] E0");
+    }
+    for integrator in [Integrator::KickDriftKick, Integrator::PredictorCorrector] {
+        let (_, _, hi) = undamped(integrator, 0.5);
+        assert!(hi > 2.0, "{integrator:?} at CFL 0.5 was expected to amplify: peak {hi:.4} E0");
     }
 }
 
