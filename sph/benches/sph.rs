@@ -77,7 +77,7 @@ fn whole_runs(case: &ecap_scene::Case, threads: usize) {
     scene.stroke = WHOLE_RUN_STROKE_MM;
     scene.frames = vec![];
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool");
-    for integrator in [Integrator::PredictorCorrector, Integrator::KickDriftKick] {
+    for integrator in [Integrator::PredictorCorrector, Integrator::KickDriftKick, Integrator::Verlet] {
         let mut settings = case.sph_settings(ResolutionName::Coarse);
         settings.spacing_mm = WHOLE_RUN_SPACING_MM;
         settings.integrator = integrator;

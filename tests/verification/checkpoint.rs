@@ -82,9 +82,23 @@ fn finished(o: Outcome) -> RunResult {
 
 #[test]
 fn issue14_sph_stopped_through_the_hook_resumes_bitwise() {
+    sph_resumes_bitwise(ecap_scene::Integrator::PredictorCorrector);
+}
+
+/// Issue 13: the Störmer–Verlet run resumes bitwise too (its state carries the last
+/// step's end rates: the acceleration of the next kick, the XSPH correction of the drift).
+#[test]
+fn issue13_sph_verlet_stopped_through_the_hook_resumes_bitwise() {
+    sph_resumes_bitwise(ecap_scene::Integrator::Verlet);
+}
+
+/// The SPH run under `integrator`, checkpointed on the way, stopped half way and resumed,
+/// is bitwise the uninterrupted run.
+fn sph_resumes_bitwise(integrator: ecap_scene::Integrator) {
     let case = short_case(1.5);
     let mut s = case.file.sph.clone();
     s.spacing_mm = 1.5;
+    s.integrator = integrator;
     let name = &case.file.name;
     let whole = ecap_sph::run(&case.scene, &s, name, &Quiet).unwrap();
     assert_eq!(whole.status, Status::Completed, "{}", whole.reason);
