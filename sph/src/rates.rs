@@ -1,5 +1,6 @@
 //! The rates of one stage (SPEC §2): per particle the equation of state and the
-//! gradient-corrected stress terms, then the neighbour pair pass.
+//! gradient-corrected stress terms, then the neighbour pair pass; its pair terms
+//! ([`kinematic_terms`], [`momentum_term`]) are also the two passes of [`crate::verlet`].
 //!
 //! Per particle a, summed over neighbours b (each pair evaluated once, see [`pair_pass`]):
 //! - velocity gradient: `L_a = -sum_b (m_b/rho_b) (v_a - v_b) (x) grad_a W_ab`, corrected
@@ -30,7 +31,8 @@ use rayon::prelude::*;
 pub(crate) struct Rate {
     /// Acceleration, mm/s².
     pub acc: [f64; 2],
-    /// Position rate (velocity, XSPH-corrected), mm/s.
+    /// Position rate (velocity, XSPH-corrected), mm/s; under Störmer–Verlet only the XSPH
+    /// correction `eps X`, which the next drift adds to `v_{n+1/2}`.
     pub vel: [f64; 2],
     /// Density rate, t/mm³/s.
     pub drho: f64,

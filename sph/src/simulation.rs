@@ -365,7 +365,7 @@ impl Simulation {
         if self.integrator == Integrator::Verlet {
             self.verlet_step(dt)?;
         } else {
-            self.heun_step(dt)?;
+            self.predict_correct_step(dt)?;
         }
         let t2 = Instant::now();
         let nw = self.walls.len();
@@ -450,7 +450,7 @@ impl Simulation {
 
     /// One predictor–corrector or kick–drift–kick step ([`crate::integrator`]): the rates
     /// at the predicted state into `k2`, the corrected state into `now`.
-    fn heun_step(&mut self, dt: f64) -> Result<(), Failure> {
+    fn predict_correct_step(&mut self, dt: f64) -> Result<(), Failure> {
         // Stage 1 at (x, v, rho, S) and time t (kick–drift–kick: the last step's end).
         let kdk = self.integrator == Integrator::KickDriftKick;
         if !(kdk && self.k1_current) {
