@@ -1,8 +1,10 @@
 //! Penalty contact of the particles with the rigid walls ([`crate::walls::ContactLaw`]),
 //! added to the accelerations of one stage, with a cached clearance that skips the signed
-//! distance of a fixed wall while a particle cannot have reached it.
+//! distance of a fixed wall while a particle cannot have reached it, and the check that no
+//! particle has gone through a wall.
 
 use crate::rates::Rate;
+use crate::simulation::Failure;
 use crate::walls::{ContactLaw, Wall};
 use ecap_scene::Vec2;
 use ecap_scene::vec2::norm;
@@ -82,4 +84,33 @@ pub(crate) fn wall_contact(
                 (None, b) => b,
             },
         )
+}
+
+/// [`wall_contact`] with the penetration check of a step: a particle centre more than
+/// `spacing/2` inside a wall is a failure.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn apply_contact(
+    walls: &[Wall],
+    law: ContactLaw,
+    spacing: f64,
+    x: &[Vec2],
+    v: &[Vec2],
+    mass: &[f64],
+    t: f64,
+    rates: &mut [Rate],
+    forces: &mut [f64],
+    clearance: &mut [Clearance],
+) -> Result<(), Failure> {
+    let worst = wall_contact(walls, law, x, v, mass, t, rates, forces, clearance);
+    if let Some((d, a)) = worst
+        && d > 0.5 * spacing
+    {
+        return Err(Failure {
+            reason: format!(
+                "particle {a} is {d:.4} mm inside a wall (tolerance {:.4} mm) at t = {t:.6e} s",
+                0.5 * spacing
+            ),
+        });
+    }
+    Ok(())
 }
