@@ -172,12 +172,32 @@ pub fn write_run_outputs(result: &RunResult, dir: &Path) -> Result<()> {
     let summary = serde_json::to_vec_pretty(&result.summary())?;
     write_atomic(&dir.join("summary.json"), &summary)?;
     write_atomic(&dir.join("result.json"), &serde_json::to_vec(result)?)?;
+    // The energy audit's columns (N mm/mm; SPH only, empty for the FEM): the terms of
+    // `ecap_scene::EnergyTerms` and the balance residual (input - accounted) / input.
     let mut csv = String::from(
-        "stroke_mm,force_n_per_mm,kinetic_nmm_per_mm,plastic_work_nmm_per_mm,external_work_nmm_per_mm\n",
+        "stroke_mm,force_n_per_mm,kinetic_nmm_per_mm,plastic_work_nmm_per_mm,external_work_nmm_per_mm,\
+         elastic_nmm_per_mm,viscous_nmm_per_mm,artificial_stress_nmm_per_mm,contact_stored_nmm_per_mm,\
+         contact_dissipated_nmm_per_mm,stress_work_nmm_per_mm,input_nmm_per_mm,energy_residual\n",
     );
     for s in &result.history {
+        let audit = s.energy.map_or_else(
+            || ",,,,,,,".to_string(),
+            |e| {
+                let r = e.residual().map_or(String::new(), |r| r.to_string());
+                format!(
+                    "{},{},{},{},{},{},{},{r}",
+                    e.elastic,
+                    e.viscous,
+                    e.artificial_stress,
+                    e.contact_stored,
+                    e.contact_dissipated,
+                    e.stress_work,
+                    e.input
+                )
+            },
+        );
         csv.push_str(&format!(
-            "{},{},{},{},{}\n",
+            "{},{},{},{},{},{audit}\n",
             s.stroke_mm, s.force_n_per_mm, s.kinetic, s.plastic_work, s.external_work
         ));
     }

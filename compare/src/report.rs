@@ -522,6 +522,9 @@ fn markdown(case: &Case, sph: &RunResult, fem: &RunResult, cmp: &Comparison) -> 
         if let Some(k) = r.summary().max_kinetic_over_plastic_work {
             let _ = writeln!(md, "- max kinetic energy / plastic work: {k:.4}");
         }
+        if let Some(a) = r.summary().energy {
+            md.push_str(&energy_table(&a));
+        }
         if r.status != Status::Completed {
             let vals: Vec<String> = METRICS
                 .iter()
@@ -552,5 +555,32 @@ fn markdown(case: &Case, sph: &RunResult, fem: &RunResult, cmp: &Comparison) -> 
     md.push_str("- `metrics.csv`, `force_history.csv`, `leading_face.csv`, `tip_height_vs_stroke.csv`, `surface.csv` (each method's material surface at the end of the stroke)\n");
     md.push_str("- `sph_final.vtu`, `fem_final.vtu`: final states for ParaView (when the run has a frame)\n");
     md.push_str("- every figure also as `<name>.svg` (vector; written by each run, not committed with the example reports)\n");
+    md
+}
+
+/// The energy audit of a run as one small table: each term at the end of the run in
+/// N mm/mm and as a share of the energy put in, then the balance residual.
+fn energy_table(a: &ecap_scene::EnergyAudit) -> String {
+    let e = &a.terms;
+    let share = |v: f64| if e.input > 0.0 { format!("{:.2} %", 100.0 * v / e.input) } else { "–".into() };
+    let mut md = String::from("\n| energy at the end | N mm/mm | of the input |\n|---|---|---|\n");
+    for (name, v) in [
+        ("input (piston work + initial kinetic)", e.input),
+        ("kinetic", e.kinetic),
+        ("elastic", e.elastic),
+        ("plastic", e.plastic),
+        ("artificial viscosity", e.viscous),
+        ("artificial stress (negative: put in)", e.artificial_stress),
+        ("contact, stored", e.contact_stored),
+        ("contact, dissipated", e.contact_dissipated),
+        ("residual (input − terms)", e.input - e.accounted()),
+    ] {
+        let _ = writeln!(md, "| {name} | {v:.1} | {} |", share(v));
+    }
+    let _ = writeln!(
+        md,
+        "\nLargest |residual| over the second half of the stroke: {}.\n",
+        a.max_abs_residual.map_or("not reached".into(), |r| format!("{:.2} %", 100.0 * r))
+    );
     md
 }

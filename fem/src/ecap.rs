@@ -193,6 +193,7 @@ pub fn run_controlled(
                     kinetic: 0.0,
                     plastic_work: solver.plastic_work,
                     external_work: prev.external_work + 0.5 * (prev.force_n_per_mm + force) * ds,
+                    energy: None,
                 });
                 let motion = scene.piston_motion();
                 p.last_dt = (motion.time_at(target) - motion.time_at(p.s)).max(f64::MIN_POSITIVE);

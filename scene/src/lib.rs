@@ -29,7 +29,8 @@ pub use material::Material;
 pub use motion::Motion;
 pub use progress::{Progress, Quiet};
 pub use result::{
-    Cost, Discretisation, Frame, HistorySample, Method, Points, RunResult, RunSummary, Status, Surfaces,
+    Cost, Discretisation, EnergyAudit, EnergyTerms, Frame, HistorySample, Method, Points, RunResult,
+    RunSummary, Status, Surfaces,
 };
 pub use rings::RingsCase;
 pub use timers::StageTimers;

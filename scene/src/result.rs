@@ -153,6 +153,89 @@ pub struct HistorySample {
     pub plastic_work: f64,
     /// Work done by the piston per unit thickness, N·mm/mm.
     pub external_work: f64,
+    /// The energy audit (SPH; `None` for the FEM, which keeps no such account).
+    #[serde(default)]
+    pub energy: Option<EnergyTerms>,
+}
+
+/// Every term of the energy account of a run so far, N·mm/mm per unit thickness: where the
+/// energy put in (initial kinetic energy and wall work) went. Each term is computed where
+/// its physics happens (SPH: `ecap_sph::energy`).
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct EnergyTerms {
+    /// Energy put in: the initial kinetic energy plus the work of the walls (the piston).
+    pub input: f64,
+    /// Kinetic energy now.
+    pub kinetic: f64,
+    /// Elastic energy stored now: `p²/2K`-like volumetric (the equation of state's own
+    /// stored energy) plus `s:s/4G` deviatoric, over the current volumes.
+    pub elastic: f64,
+    /// Plastic work (the radial return's dissipation).
+    pub plastic: f64,
+    /// Dissipated by the artificial viscosity.
+    pub viscous: f64,
+    /// Work done against the artificial stress (negative: it put energy in).
+    pub artificial_stress: f64,
+    /// Energy stored in the penalty contact springs now.
+    pub contact_stored: f64,
+    /// Work done on the penalty contact and not stored (the dashpot, and the spring energy
+    /// of particles that left a wall while the force was clipped to zero).
+    pub contact_dissipated: f64,
+    /// Diagnostic, not a term of the sum: the work of the momentum equation's stress term
+    /// (SPH), which the continuum would store and dissipate as elastic and plastic; its
+    /// difference from those two is the discrete mismatch of momentum and stress update.
+    pub stress_work: f64,
+}
+
+impl EnergyTerms {
+    /// Sum of the terms the input went to (kinetic, elastic, plastic, viscous, artificial
+    /// stress, contact stored and dissipated).
+    pub fn accounted(&self) -> f64 {
+        self.kinetic
+            + self.elastic
+            + self.plastic
+            + self.viscous
+            + self.artificial_stress
+            + self.contact_stored
+            + self.contact_dissipated
+    }
+
+    /// The balance residual `(input - accounted) / input` (positive: energy lost unaccounted,
+    /// negative: energy created); `None` before any energy is put in.
+    pub fn residual(&self) -> Option<f64> {
+        (self.input > 0.0).then(|| (self.input - self.accounted()) / self.input)
+    }
+}
+
+/// The energy audit of a run in its summary: the terms at the end and the balance residual.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
+pub struct EnergyAudit {
+    /// The terms at the end of the run, N·mm/mm.
+    pub terms: EnergyTerms,
+    /// The balance residual at the end, `(input - accounted) / input`.
+    pub residual: Option<f64>,
+    /// Largest |residual| over the second half of the stroke (the window of the mean force);
+    /// `None` if the run did not get there.
+    pub max_abs_residual: Option<f64>,
+    /// The artificial stress's share of the input at the end (negative: it put energy in).
+    pub artificial_stress_fraction: Option<f64>,
+}
+
+/// The energy audit of `history` (its last sample with terms), `None` without terms.
+pub fn energy_audit(history: &[HistorySample], stroke_mm: f64) -> Option<EnergyAudit> {
+    let terms = history.iter().rev().find_map(|s| s.energy)?;
+    let max_abs_residual = history
+        .iter()
+        .filter(|s| s.stroke_mm >= 0.5 * stroke_mm)
+        .filter_map(|s| s.energy.and_then(|e| e.residual()))
+        .map(f64::abs)
+        .fold(None, |m: Option<f64>, r| Some(m.map_or(r, |m| m.max(r))));
+    Some(EnergyAudit {
+        terms,
+        residual: terms.residual(),
+        max_abs_residual,
+        artificial_stress_fraction: (terms.input > 0.0).then(|| terms.artificial_stress / terms.input),
+    })
 }
 
 /// Cost of the run.
@@ -255,6 +338,7 @@ impl RunResult {
             max_kinetic_over_plastic_work: max_kinetic_over_plastic_work(&self.history, self.stroke_mm),
             mean_force_n_per_mm: mean_force(&self.history, self.stroke_mm),
             stages_s: self.cost.stages.seconds.clone(),
+            energy: energy_audit(&self.history, self.stroke_mm),
         }
     }
 }
@@ -297,6 +381,9 @@ pub struct RunSummary {
     pub mean_force_n_per_mm: Option<f64>,
     /// Seconds per solver stage.
     pub stages_s: std::collections::BTreeMap<String, f64>,
+    /// The energy audit (SPH; null for the FEM).
+    #[serde(default)]
+    pub energy: Option<EnergyAudit>,
 }
 
 /// Largest kinetic energy over plastic work in the second half of the stroke (the window

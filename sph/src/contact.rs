@@ -23,10 +23,34 @@ impl Clearance {
     pub const UNKNOWN: Clearance = Clearance { at: [f64::INFINITY; 2], free: 0.0 };
 }
 
+/// Particles per partial sum of the contact's work rate and stored energy.
+const CHUNK: usize = 512;
+
+/// What the walls' contact did at one evaluation.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct ContactSums {
+    /// The deepest penetration and its particle (the lowest index among equals).
+    pub worst: Option<(f64, usize)>,
+    /// Rate of work of the particles on the contact, `sum f_n (v - u_wall) . n`, N mm/mm/s.
+    pub power: f64,
+    /// Energy stored in the springs, `sum k delta²/2`, N mm/mm.
+    pub spring: f64,
+}
+
+/// The deeper of two penetrations, the lower index among equals.
+fn deeper(p: Option<(f64, usize)>, q: Option<(f64, usize)>) -> Option<(f64, usize)> {
+    match (p, q) {
+        (Some(a), Some(b)) => Some(if b.0 > a.0 || (b.0 == a.0 && b.1 < a.1) { b } else { a }),
+        (a, None) => a,
+        (None, b) => b,
+    }
+}
+
 /// The walls' penalty forces on particles at `x` moving at `v` at time `t`, added to
 /// `rates[a].acc` (`F / m_a`); `forces` gets each particle's normal force per wall
-/// (`walls.len()` per particle). Returns the deepest penetration and its particle (the
-/// lowest index among equals, so the answer does not depend on the thread count).
+/// (`walls.len()` per particle). Returns the deepest penetration and the contact's work
+/// rate and stored energy, summed in chunks of particles added in chunk order (the answer
+/// does not depend on the thread count).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn wall_contact(
     walls: &[Wall],
@@ -38,56 +62,64 @@ pub(crate) fn wall_contact(
     rates: &mut [Rate],
     forces: &mut [f64],
     clearance: &mut [Clearance],
-) -> Option<(f64, usize)> {
+) -> ContactSums {
     let nw = walls.len();
     if nw == 0 {
-        return None;
+        return ContactSums::default();
     }
-    rates
-        .par_iter_mut()
-        .zip(forces.par_chunks_mut(nw))
-        .zip(clearance.par_chunks_mut(nw))
+    let parts: Vec<ContactSums> = rates
+        .par_chunks_mut(CHUNK)
+        .zip(forces.par_chunks_mut(CHUNK * nw))
+        .zip(clearance.par_chunks_mut(CHUNK * nw))
         .enumerate()
-        .with_min_len(512)
-        .map(|(a, ((rate, force), clear))| {
-            let mut worst: Option<(f64, usize)> = None;
-            for (w, wall) in walls.iter().enumerate() {
-                force[w] = 0.0;
-                let p = x[a];
-                if wall.is_fixed() {
-                    let c = &clear[w];
-                    if norm([p[0] - c.at[0], p[1] - c.at[1]]) < c.free {
-                        continue;
+        .map(|(k, ((rates, forces), clearance))| {
+            let mut sums = ContactSums::default();
+            for (i, ((rate, force), clear)) in
+                rates.iter_mut().zip(forces.chunks_mut(nw)).zip(clearance.chunks_mut(nw)).enumerate()
+            {
+                let a = k * CHUNK + i;
+                let mut worst: Option<(f64, usize)> = None;
+                for (w, wall) in walls.iter().enumerate() {
+                    force[w] = 0.0;
+                    let p = x[a];
+                    if wall.is_fixed() {
+                        let c = &clear[w];
+                        if norm([p[0] - c.at[0], p[1] - c.at[1]]) < c.free {
+                            continue;
+                        }
+                    }
+                    let prox = wall.proximity(p, t);
+                    if wall.is_fixed() {
+                        clear[w] = Clearance { at: p, free: -(prox.distance + law.offset) };
+                    }
+                    if worst.is_none_or(|(d, _)| prox.distance > d) {
+                        worst = Some((prox.distance, a));
+                    }
+                    if let Some(touch) = law.touch(&prox, v[a]) {
+                        let f = touch.force;
+                        let inv_m = 1.0 / mass[a];
+                        rate.acc[0] += f[0] * inv_m;
+                        rate.acc[1] += f[1] * inv_m;
+                        force[w] = touch.normal_force;
+                        sums.power += touch.normal_force * touch.approach;
+                        sums.spring += law.spring_energy(touch.penetration);
                     }
                 }
-                let prox = wall.proximity(p, t);
-                if wall.is_fixed() {
-                    clear[w] = Clearance { at: p, free: -(prox.distance + law.offset) };
-                }
-                if worst.is_none_or(|(d, _)| prox.distance > d) {
-                    worst = Some((prox.distance, a));
-                }
-                if let Some((f, fn_)) = law.force(&prox, v[a]) {
-                    let inv_m = 1.0 / mass[a];
-                    rate.acc[0] += f[0] * inv_m;
-                    rate.acc[1] += f[1] * inv_m;
-                    force[w] = fn_;
-                }
+                sums.worst = deeper(sums.worst, worst);
             }
-            worst
+            sums
         })
-        .reduce(
-            || None,
-            |p, q| match (p, q) {
-                (Some(a), Some(b)) => Some(if b.0 > a.0 || (b.0 == a.0 && b.1 < a.1) { b } else { a }),
-                (a, None) => a,
-                (None, b) => b,
-            },
-        )
+        .collect();
+    parts.into_iter().fold(ContactSums::default(), |acc, p| ContactSums {
+        worst: deeper(acc.worst, p.worst),
+        power: acc.power + p.power,
+        spring: acc.spring + p.spring,
+    })
 }
 
 /// [`wall_contact`] with the penetration check of a step: a particle centre more than
-/// `spacing/2` inside a wall is a failure.
+/// `spacing/2` inside a wall is a failure. Returns the contact's work rate and stored
+/// energy.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn apply_contact(
     walls: &[Wall],
@@ -100,9 +132,9 @@ pub(crate) fn apply_contact(
     rates: &mut [Rate],
     forces: &mut [f64],
     clearance: &mut [Clearance],
-) -> Result<(), Failure> {
-    let worst = wall_contact(walls, law, x, v, mass, t, rates, forces, clearance);
-    if let Some((d, a)) = worst
+) -> Result<ContactSums, Failure> {
+    let sums = wall_contact(walls, law, x, v, mass, t, rates, forces, clearance);
+    if let Some((d, a)) = sums.worst
         && d > 0.5 * spacing
     {
         return Err(Failure {
@@ -112,5 +144,5 @@ pub(crate) fn apply_contact(
             ),
         });
     }
-    Ok(())
+    Ok(sums)
 }

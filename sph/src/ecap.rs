@@ -113,6 +113,7 @@ fn press(
         kinetic: sim.kinetic_energy(),
         plastic_work: sim.plastic_work(),
         external_work: sim.external_work(),
+        energy: Some(sim.energy()),
     };
     let mut p = match resume {
         Some(SphState { sim: state, pressing, .. }) => {

@@ -9,6 +9,7 @@ pub mod cell_list;
 pub mod checkpoint;
 mod contact;
 pub mod ecap;
+mod energy;
 pub mod gray2001_artificial_stress;
 mod integrator;
 pub mod jaumann;

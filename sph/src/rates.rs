@@ -17,6 +17,7 @@
 //! - XSPH (optional): `dx_a/dt = v_a + eps sum_b (m_b/rho_ab) (v_b - v_a) W_ab`.
 
 use crate::cell_list::NeighbourList;
+use crate::energy::PairWork;
 use crate::gray2001_artificial_stress::artificial_stress;
 use crate::jaumann::stress_rate;
 use crate::kernel::SmoothingKernel;
@@ -172,7 +173,8 @@ pub(crate) type RateBuffers = PairBuffers<Sums>;
 
 /// The rates of every particle from its pair sums over the neighbours in `nl`, with
 /// deviators `s`: one symmetric pass ([`crate::pair_pass`]) of the kinematic and the
-/// momentum terms of every pair.
+/// momentum terms of every pair. Returns the rates of work on the pair terms (summed block
+/// by block, in block order).
 pub(crate) fn pair_pass(
     ph: &Physics,
     nl: &NeighbourList,
@@ -180,19 +182,19 @@ pub(crate) fn pair_pass(
     s: &[[f64; 4]],
     rates: &mut [Rate],
     buf: &mut RateBuffers,
-) {
+) -> PairWork {
     let n = prep.len();
-    let mut unit = vec![(); RateBuffers::blocks_of(n)];
+    let mut works = vec![PairWork::default(); RateBuffers::blocks_of(n)];
     buf.sweep(
         n,
-        &mut unit,
+        &mut works,
         |lo, end, _| reach(nl, lo, end),
-        |lo, end, sums, _| {
+        |lo, end, sums, work| {
             for a in lo..end {
                 if ph.kernel.is_wendland() {
-                    half_pair_sums::<true>(ph, a, nl.of(a), prep, sums, lo);
+                    half_pair_sums::<true>(ph, a, nl.of(a), prep, sums, lo, work);
                 } else {
-                    half_pair_sums::<false>(ph, a, nl.of(a), prep, sums, lo);
+                    half_pair_sums::<false>(ph, a, nl.of(a), prep, sums, lo, work);
                 }
             }
         },
@@ -201,6 +203,10 @@ pub(crate) fn pair_pass(
     rates.par_iter_mut().enumerate().with_min_len(256).for_each(|(i, out)| {
         *out = finish(ph, &prep[i], s[i], buf.total(i));
     });
+    works.into_iter().fold(PairWork::default(), |mut acc, w| {
+        acc += w;
+        acc
+    })
 }
 
 /// One past the highest particle the pairs of particles `lo..end` in `nl` reach.
@@ -272,15 +278,20 @@ pub(crate) fn kinematic_terms(
 
 /// Pair (a, b)'s momentum product `T_ab . grad_a W_ab` with
 /// `T_ab = sigma_a M_a^-1/rho_a² + sigma_b M_b^-1/rho_b² + (R_a + R_b) f_ab^n - Pi_ab I`;
-/// a gets `+m_b` times it, b `-m_a` (antisymmetric: momentum is conserved).
+/// a gets `+m_b` times it, b `-m_a` (antisymmetric: momentum is conserved). With it, the
+/// rates of work the body does on each part of `T_ab` over `m_a m_b` ([`crate::energy`]):
+/// `-(T_part . grad_a W_ab) . v_ab`.
 #[inline(always)]
-pub(crate) fn momentum_term(ph: &Physics, pa: &Prep, pb: &Prep, pair: &Pair) -> Vec2 {
+pub(crate) fn momentum_term(ph: &Physics, pa: &Prep, pb: &Prep, pair: &Pair) -> (Vec2, PairWork) {
     let Pair { dx, r2, w, grad, dv } = *pair;
     // Monaghan viscosity and Gray artificial stress.
     let vr = dv[0] * dx[0] + dv[1] * dx[1];
     let pi = viscosity(vr, r2, ph.kernel.h(), ph.c, 0.5 * (pa.rho + pb.rho), ph.alpha, ph.beta);
-    let (mut txx, mut txy, mut tyx, mut tyy) =
-        (pa.sr[0] + pb.sr[0] - pi, pa.sr[1] + pb.sr[1], pa.sr[2] + pb.sr[2], pa.sr[3] + pb.sr[3] - pi);
+    let sr = [pa.sr[0] + pb.sr[0], pa.sr[1] + pb.sr[1], pa.sr[2] + pb.sr[2], pa.sr[3] + pb.sr[3]];
+    let (mut txx, mut txy, mut tyx, mut tyy) = (sr[0] - pi, sr[1], sr[2], sr[3] - pi);
+    let vg = dv[0] * grad[0] + dv[1] * grad[1];
+    let stress = -((sr[0] * grad[0] + sr[1] * grad[1]) * dv[0] + (sr[2] * grad[0] + sr[3] * grad[1]) * dv[1]);
+    let mut work = PairWork { stress, viscous: pi * vg, artificial_stress: 0.0 };
     if ph.eps_as > 0.0 {
         let q = w * ph.inv_w_dx;
         let f = match ph.n_as_int {
@@ -291,16 +302,20 @@ pub(crate) fn momentum_term(ph: &Physics, pa: &Prep, pb: &Prep, pair: &Pair) -> 
             Some(n) => q.powi(n),
             None => q.powf(ph.n_as),
         };
-        txx += f * (pa.ra[0] + pb.ra[0]);
-        tyy += f * (pa.ra[1] + pb.ra[1]);
-        txy += f * (pa.ra[2] + pb.ra[2]);
-        tyx += f * (pa.ra[2] + pb.ra[2]);
+        let r = [pa.ra[0] + pb.ra[0], pa.ra[1] + pb.ra[1], pa.ra[2] + pb.ra[2]];
+        txx += f * r[0];
+        tyy += f * r[1];
+        txy += f * r[2];
+        tyx += f * r[2];
+        work.artificial_stress =
+            -f * ((r[0] * grad[0] + r[2] * grad[1]) * dv[0] + (r[2] * grad[0] + r[1] * grad[1]) * dv[1]);
     }
-    [txx * grad[0] + txy * grad[1], tyx * grad[0] + tyy * grad[1]]
+    ([txx * grad[0] + txy * grad[1], tyx * grad[0] + tyy * grad[1]], work)
 }
 
 /// Adds the pairs `(a, b)`, `b > a`, of particle `a` to both particles' sums in `sums`
-/// (indexed from particle `lo`), with `grad_b W_ba = -grad_a W_ab`.
+/// (indexed from particle `lo`), with `grad_b W_ba = -grad_a W_ab`, and their rates of work
+/// to `work`.
 #[inline(always)]
 #[allow(clippy::needless_range_loop)] // components of a and b side by side
 fn half_pair_sums<const WENDLAND: bool>(
@@ -310,6 +325,7 @@ fn half_pair_sums<const WENDLAND: bool>(
     prep: &[Prep],
     sums: &mut [Sums],
     lo: usize,
+    work: &mut PairWork,
 ) {
     let pa = &prep[a];
     let (xa, ma) = (pa.x, pa.m);
@@ -329,11 +345,12 @@ fn half_pair_sums<const WENDLAND: bool>(
         let ob = &mut sums[b - lo];
         kinematic_terms(ph, pa, pb, &pair, &mut own.kin, &mut ob.kin);
         // Momentum: dv_a/dt = sum m_b (sigma_a/rho_a² + sigma_b/rho_b² + ...) . grad W.
-        let tg = momentum_term(ph, pa, pb, &pair);
+        let (tg, w) = momentum_term(ph, pa, pb, &pair);
         for i in 0..2 {
             own.acc.0[i] += pb.m * tg[i];
             ob.acc.0[i] -= ma * tg[i];
         }
+        *work += w.scaled(ma * pb.m);
     }
     sums[a - lo] += own;
 }

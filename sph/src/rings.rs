@@ -9,7 +9,7 @@
 use crate::SphError;
 use crate::body::Particles;
 use crate::simulation::{Setup, Simulation};
-use ecap_scene::{Progress, RingsCase, SphSettings, StageTimers, Status, Vec2};
+use ecap_scene::{EnergyTerms, Progress, RingsCase, SphSettings, StageTimers, Status, Vec2};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
@@ -45,6 +45,9 @@ pub struct RingsSample {
     pub pieces: usize,
     /// The smaller of the two rings' largest-piece fractions of their particles (1 when whole).
     pub largest_piece: f64,
+    /// The energy account ([`Simulation::energy`]): the initial kinetic energy and where it went.
+    #[serde(default)]
+    pub energy: EnergyTerms,
 }
 
 /// Everything a rings run produced.
@@ -83,6 +86,12 @@ impl RingsRun {
     /// Most pieces at any sampled time.
     pub fn max_pieces(&self) -> usize {
         self.history.iter().map(|s| s.pieces).max().unwrap_or(0)
+    }
+
+    /// Largest |energy balance residual| at any sampled time (the initial kinetic energy
+    /// against kinetic, elastic, viscous, artificial-stress and plastic terms).
+    pub fn max_abs_energy_residual(&self) -> f64 {
+        self.history.iter().filter_map(|s| s.energy.residual()).map(f64::abs).fold(0.0, f64::max)
     }
 }
 
@@ -128,6 +137,7 @@ fn collide(case: &RingsCase, settings: &SphSettings, progress: &dyn Progress) ->
             kinetic_ratio: sim.kinetic_energy() / kinetic0,
             pieces: l.count + r.count,
             largest_piece: (l.largest as f64 / left as f64).min(r.largest as f64 / (n - left) as f64),
+            energy: sim.energy(),
         }
     };
     let frame = |sim: &Simulation| RingsFrame {

@@ -31,6 +31,7 @@
 //! [`crate::pair_pass`]: results do not depend on the thread count.
 
 use crate::cell_list::NeighbourList;
+use crate::energy::PairWork;
 use crate::jaumann::stress_rate;
 use crate::pair_pass::PairBuffers;
 use crate::rates::{
@@ -54,6 +55,8 @@ struct PairCache {
     b: Vec<u32>,
     /// `(W_ab, W'(r_ab)/r_ab)` of each pair.
     wg: Vec<[f64; 2]>,
+    /// The rates of work on the pair terms of the block's pairs in pass B.
+    work: PairWork,
 }
 
 /// Work buffers of the two passes, kept between steps.
@@ -212,8 +215,9 @@ pub(crate) fn update(
 }
 
 /// Step 4, pass B: the momentum sum of every particle over the pairs pass A kept, into
-/// `rates[a].acc` (before the wall contact, which the caller adds).
-pub(crate) fn force_pass(ph: &Physics, prep: &[Prep], p: &mut Passes, rates: &mut [Rate]) {
+/// `rates[a].acc` (before the wall contact, which the caller adds). Returns the rates of
+/// work on the pair terms (summed block by block, in block order).
+pub(crate) fn force_pass(ph: &Physics, prep: &[Prep], p: &mut Passes, rates: &mut [Rate]) -> PairWork {
     let n = prep.len();
     let Passes { acc, cache, .. } = p;
     acc.sweep(
@@ -221,6 +225,7 @@ pub(crate) fn force_pass(ph: &Physics, prep: &[Prep], p: &mut Passes, rates: &mu
         cache,
         |_, _, c| c.hi,
         |lo, end, sums, c| {
+            let mut work = PairWork::default();
             for a in lo..end {
                 let pa = &prep[a];
                 let mut own = AccSum::default();
@@ -231,19 +236,25 @@ pub(crate) fn force_pass(ph: &Physics, prep: &[Prep], p: &mut Passes, rates: &mu
                     let r2 = dx[0] * dx[0] + dx[1] * dx[1];
                     let pair = Pair::new(pa, pb, dx, r2, w, g);
                     // Momentum: dv_a/dt = sum m_b T_ab . grad_a W_ab; b gets -m_a times it.
-                    let tg = momentum_term(ph, pa, pb, &pair);
+                    let (tg, w) = momentum_term(ph, pa, pb, &pair);
                     let ob = &mut sums[b - lo];
                     own.0 = [own.0[0] + pb.m * tg[0], own.0[1] + pb.m * tg[1]];
                     ob.0 = [ob.0[0] - pa.m * tg[0], ob.0[1] - pa.m * tg[1]];
+                    work += w.scaled(pa.m * pb.m);
                 }
                 sums[a - lo] += own;
             }
+            c.work = work;
         },
     );
     let acc = &*acc;
     rates.par_iter_mut().enumerate().with_min_len(256).for_each(|(i, out)| {
         out.acc = acc.total(i).0;
     });
+    cache.iter().fold(PairWork::default(), |mut sum, c| {
+        sum += c.work;
+        sum
+    })
 }
 
 /// Step 5 for every particle: the kick `v_{n+1} = v_{n+1/2} + dt/2 a_{n+1}`.

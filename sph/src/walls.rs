@@ -100,11 +100,24 @@ pub struct ContactLaw {
 /// oscillations without making the contact sticky).
 pub const CONTACT_DAMPING_RATIO: f64 = 0.5;
 
+/// A particle's contact with a wall.
+#[derive(Clone, Copy, Debug)]
+pub struct Touch {
+    /// Force per unit thickness on the particle, N/mm.
+    pub force: Vec2,
+    /// Normal force on the wall (positive pressing), N/mm.
+    pub normal_force: f64,
+    /// Penetration `delta = d + dx/2` of the material surface, mm (> 0).
+    pub penetration: f64,
+    /// Normal approach speed `(v - u_wall) . n`, mm/s (positive moving into the wall).
+    pub approach: f64,
+}
+
 impl ContactLaw {
-    /// Force per unit thickness on a particle of velocity `v` and the normal force it
-    /// exerts on the wall (positive pressing), or `None` out of contact.
+    /// The contact of a particle of velocity `v` at `prox` (force clipped to be repulsive),
+    /// or `None` out of contact.
     #[inline]
-    pub fn force(&self, prox: &Proximity, v: Vec2) -> Option<(Vec2, f64)> {
+    pub fn touch(&self, prox: &Proximity, v: Vec2) -> Option<Touch> {
         let delta = prox.distance + self.offset;
         if delta <= 0.0 {
             return None;
@@ -112,6 +125,19 @@ impl ContactLaw {
         let n = prox.normal;
         let approach = (v[0] - prox.velocity[0]) * n[0] + (v[1] - prox.velocity[1]) * n[1];
         let fn_ = (self.stiffness * delta + self.damping * approach).max(0.0);
-        Some(([-fn_ * n[0], -fn_ * n[1]], fn_))
+        Some(Touch { force: [-fn_ * n[0], -fn_ * n[1]], normal_force: fn_, penetration: delta, approach })
+    }
+
+    /// Force per unit thickness on a particle of velocity `v` and the normal force it
+    /// exerts on the wall (positive pressing), or `None` out of contact.
+    #[inline]
+    pub fn force(&self, prox: &Proximity, v: Vec2) -> Option<(Vec2, f64)> {
+        self.touch(prox, v).map(|t| (t.force, t.normal_force))
+    }
+
+    /// Energy stored in the spring at penetration `delta`, N mm/mm.
+    #[inline]
+    pub fn spring_energy(&self, delta: f64) -> f64 {
+        0.5 * self.stiffness * delta * delta
     }
 }

@@ -107,6 +107,7 @@ fn result(
                 kinetic: 1.0,
                 plastic_work: 100.0 * s,
                 external_work: 0.0,
+                energy: None,
             }
         })
         .collect();

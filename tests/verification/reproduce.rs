@@ -109,6 +109,7 @@ fn work_rates_of_a_constant_force_history() {
                 kinetic: 0.0,
                 plastic_work: 4500.0 * u,
                 external_work: 5000.0 * u,
+                energy: None,
             }
         })
         .collect();

@@ -58,3 +58,43 @@ fn a_ring_run_conserves_momentum() {
     let scale = sim.masses()[0] * u0 * n as f64;
     assert!(p.abs() < 1e-9 * scale, "x momentum {p:e} of scale {scale:e}");
 }
+
+/// Issue 13: the colliding rings are elastic (no plastic work, no walls), so the initial
+/// kinetic energy stays in the kinetic, elastic, viscous and artificial-stress terms: under
+/// each integrator their sum stays within 1 % of it at every sample through the impact
+/// and the rebound (2 mm spacing, the case's other numerics, XSPH included).
+#[test]
+fn issue13_rings_energy_balance_closes() {
+    let case = case();
+    for integrator in [
+        ecap_scene::Integrator::PredictorCorrector,
+        ecap_scene::Integrator::KickDriftKick,
+        ecap_scene::Integrator::Verlet,
+    ] {
+        let mut s = case.sph_settings();
+        s.spacing_mm = 2.0;
+        s.integrator = integrator;
+        let run = ecap_sph::rings::run(&case, &s, &ecap_scene::Quiet).unwrap();
+        assert_eq!(run.status, Status::Completed, "{integrator:?}: {}", run.reason);
+        let e = run.last().unwrap().energy;
+        let share = |v: f64| 100.0 * v / e.input;
+        eprintln!(
+            "{integrator:?}: largest |residual| {:.3} %; at the end kinetic {:.2} %, elastic {:.2} %, viscous {:.2} %, \
+             artificial stress {:.2} %, stress work {:.2} % of the initial kinetic energy",
+            100.0 * run.max_abs_energy_residual(),
+            share(e.kinetic),
+            share(e.elastic),
+            share(e.viscous),
+            share(e.artificial_stress),
+            share(e.stress_work)
+        );
+        assert_eq!(e.plastic, 0.0, "the rings must stay elastic");
+        assert_eq!((e.contact_stored, e.contact_dissipated), (0.0, 0.0), "there are no walls");
+        assert!(e.viscous > 0.01 * e.input, "the viscosity must be at work");
+        assert!(
+            run.max_abs_energy_residual() < 0.01,
+            "{integrator:?}: the energy balance misses {:.2} %",
+            100.0 * run.max_abs_energy_residual()
+        );
+    }
+}

@@ -653,3 +653,156 @@ fn issue13_integrator_is_a_case_setting() {
     assert_eq!(sv.sph_settings(ResolutionName::Coarse).integrator, Integrator::Verlet);
     assert!(Case::parse(&format!("{text}\n[sph]\nintegrator = \"leapfrog\"\n"), "test").is_err());
 }
+
+// ---------------------------------------------------------------------------------------
+// Issue 13: the energy audit.
+
+/// Every integrator.
+const INTEGRATORS: [ecap_scene::Integrator; 3] = [
+    ecap_scene::Integrator::PredictorCorrector,
+    ecap_scene::Integrator::KickDriftKick,
+    ecap_scene::Integrator::Verlet,
+];
+
+/// Issue 13: the energy account of the coarse psi = 45° case over its first 3 mm of stroke
+/// (billet resting on the die, the piston ramp, the start of the corner's shear) closes:
+/// under each integrator the piston work equals kinetic + elastic + plastic + viscous +
+/// artificial-stress + contact terms within 1 % at every sample past 1 mm (measured at
+/// 4 mm: 0.003–0.3 %). The artificial stress's share is reported, and it is no round-off:
+/// the balance would miss it by more than the tolerance (measured: it puts in 5.7 % of the
+/// piston work).
+#[test]
+fn issue13_energy_balance_closes_on_a_short_ecap_run() {
+    let case = resolve_case("fagan2012-psi45").unwrap();
+    for integrator in INTEGRATORS {
+        let mut settings = case.sph_settings(ResolutionName::Coarse);
+        settings.integrator = integrator;
+        let mut scene = case.scene.clone();
+        scene.stroke = 3.0;
+        scene.frames = vec![1.0];
+        let res = ecap_sph::run(&scene, &settings, "audit", &Quiet).unwrap();
+        assert_eq!(res.status, Status::Completed, "{integrator:?}: {}", res.reason);
+        let mut worst = 0.0f64;
+        for s in res.history.iter().filter(|s| s.stroke_mm >= 1.0) {
+            let e = s.energy.expect("every SPH sample has the audit");
+            assert_eq!((e.kinetic, e.plastic, e.input), (s.kinetic, s.plastic_work, s.external_work));
+            worst = worst.max(e.residual().unwrap().abs());
+        }
+        let e = res.history.last().unwrap().energy.unwrap();
+        let share = |v: f64| 100.0 * v / e.input;
+        eprintln!(
+            "{integrator:?}: largest |residual| {:.3} % past 1 mm; at 3 mm of {:.1} N mm/mm: kinetic {:.2} %, \
+             elastic {:.2} %, plastic {:.2} %, viscous {:.2} %, artificial stress {:.2} %, contact stored \
+             {:.3} %, dissipated {:.3} %; stress work {:.2} %",
+            100.0 * worst,
+            e.input,
+            share(e.kinetic),
+            share(e.elastic),
+            share(e.plastic),
+            share(e.viscous),
+            share(e.artificial_stress),
+            share(e.contact_stored),
+            share(e.contact_dissipated),
+            share(e.stress_work)
+        );
+        assert!(
+            worst < 0.01,
+            "{integrator:?}: the energy balance misses {:.2} % of the input",
+            100.0 * worst
+        );
+        assert!(e.plastic > 0.0 && e.viscous > 0.0 && e.elastic > 0.0 && e.contact_stored > 0.0);
+        assert!(e.contact_dissipated >= -1e-9 * e.input, "{integrator:?}: the contact created energy");
+        assert!(
+            e.artificial_stress.abs() > 0.01 * e.input,
+            "{integrator:?}: artificial stress work negligible"
+        );
+        let audit = res.summary().energy.expect("the summary carries the audit");
+        assert_eq!(audit.terms, e);
+        assert_eq!(audit.artificial_stress_fraction, Some(e.artificial_stress / e.input));
+    }
+}
+
+/// Issue 13, the elastic term against the closed form: a 4 x 4 mm copper block (dx 0.2 mm)
+/// confined by four frictionless plates, the top one pressing at 50 mm/s (ramped over
+/// 20 µs, about 20 elastic wave crossings, so the state stays homogeneous) to 0.1 %
+/// strain, elastic throughout. In the interior (the particles farther than the kernel
+/// support from every surface) the elastic energy per reference volume matches the
+/// linear-elastic `K eps_v²/2 + G e:e` (plane strain) of the interior's measured strain
+/// (`eps_xx`, `eps_yy` from the mean positions of its rows and columns) within 1 %
+/// under each integrator; the audit's elastic term is the sum of the particles' energies,
+/// and the energy balance closes within 1 % (the contact springs hold about a tenth of it).
+#[test]
+fn issue13_elastic_energy_of_confined_compression() {
+    let m = copper(0.0);
+    let (size, dx, speed, travel): (f64, f64, f64, f64) = (4.0, 0.2, 50.0, 0.004);
+    let motion = Motion { speed, ramp_time: 2e-5 };
+    let n = (size / dx).round() as usize;
+    // Rows and columns 0..=3 are within the support (2.6 dx) of a surface row; hi - lo odd.
+    let (lo, hi) = (4, n - 5);
+    assert_eq!((hi - lo) % 2, 1);
+    for integrator in INTEGRATORS {
+        let walls = vec![
+            plate([0.0, 0.0], [0.0, -1.0]),
+            plate([0.0, 0.0], [-1.0, 0.0]),
+            plate([size, 0.0], [1.0, 0.0]),
+            Wall::Plate { point: [0.0, size], normal: [0.0, 1.0], motion },
+        ];
+        let setup = Setup {
+            material: m,
+            settings: SphSettings { integrator, ..settings(dx) },
+            body: Body::rectangle([0.0, 0.0], size, size, dx).particles(),
+            walls,
+        };
+        let mut sim = Simulation::new(setup).unwrap();
+        let x0 = sim.positions().to_vec();
+        let t_end = motion.time_at(travel);
+        while sim.time() < t_end * (1.0 - 1e-12) {
+            let t = sim.time();
+            sim.step(t_end - t).unwrap();
+        }
+        assert!(sim.plastic_strain().iter().all(|&e| e == 0.0), "the block must stay elastic");
+        let index = |a: usize, k: usize| (x0[a][k] / dx) as usize;
+        let inside = |a: usize| (lo..=hi).contains(&index(a, 0)) && (lo..=hi).contains(&index(a, 1));
+        // Mean coordinate `k` of the interior particles in reference row or column `i`.
+        let mean_at = |x: &[[f64; 2]], k: usize, i: usize| {
+            let sel: Vec<f64> =
+                (0..x.len()).filter(|&a| inside(a) && index(a, k) == i).map(|a| x[a][k]).collect();
+            sel.iter().sum::<f64>() / sel.len() as f64
+        };
+        // Over an even number of spacings (the mean of two spans): the rows settle in pairs
+        // (alternate spacings differ by about 40 %, a mode the kernel sums do not see), which
+        // an odd number of spacings would count once too often.
+        let span = |k: usize, i: usize, j: usize| {
+            let x = sim.positions();
+            (mean_at(x, k, j) - mean_at(x, k, i)) / (mean_at(&x0, k, j) - mean_at(&x0, k, i)) - 1.0
+        };
+        let strain = |k: usize| 0.5 * (span(k, lo, hi - 1) + span(k, lo + 1, hi));
+        let (exx, eyy) = (strain(0), strain(1));
+        let (k_mod, g) = (m.bulk_modulus(), m.shear_modulus());
+        let ev = exx + eyy;
+        let ee = (exx - ev / 3.0).powi(2) + (eyy - ev / 3.0).powi(2) + (ev / 3.0).powi(2);
+        let want = 0.5 * k_mod * ev * ev + g * ee;
+        let interior: Vec<usize> = (0..sim.len()).filter(|&a| inside(a)).collect();
+        let got =
+            interior.iter().map(|&a| sim.elastic_energy(a)).sum::<f64>() / (interior.len() as f64 * dx * dx);
+        let e = sim.energy();
+        let total: f64 = (0..sim.len()).map(|a| sim.elastic_energy(a)).sum();
+        eprintln!(
+            "{integrator:?}: interior eps_xx {exx:.3e}, eps_yy {eyy:.3e}; elastic energy density {got:.5e} vs \
+             {want:.5e} MPa ({:+.3} %); whole block {:.4e}, contact springs {:.3e}, kinetic {:.2e} N mm/mm, \
+             residual {:.3} %",
+            100.0 * (got / want - 1.0),
+            e.elastic,
+            e.contact_stored,
+            e.kinetic,
+            100.0 * e.residual().unwrap()
+        );
+        assert!(eyy < -0.8e-3 && exx.abs() < 0.1 * eyy.abs(), "not a confined compression");
+        assert!((got / want - 1.0).abs() < 0.01, "{integrator:?}: energy density {got:.5e} vs {want:.5e}");
+        assert!(
+            (e.elastic - total).abs() <= 1e-12 * total,
+            "the audit's elastic term is not the particles' sum"
+        );
+        assert!(e.residual().unwrap().abs() < 0.01, "{integrator:?}: residual {:.3e}", e.residual().unwrap());
+    }
+}

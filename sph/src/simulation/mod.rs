@@ -21,12 +21,13 @@ use crate::SphError;
 use crate::body::Particles;
 use crate::cell_list::NeighbourList;
 use crate::contact::Clearance;
+use crate::energy::{Account, Powers};
 use crate::rates::{IDENTITY, Physics, Rate, RateBuffers};
 use crate::state::State;
 use crate::verlet;
 use crate::walls::{ContactLaw, Wall};
 use ecap_scene::vec2::norm;
-use ecap_scene::{Integrator, Material, SphSettings, StageTimers, Vec2};
+use ecap_scene::{EnergyTerms, Integrator, Material, SphSettings, StageTimers, Vec2};
 use std::time::Instant;
 use timers::{STAGE_NAMES, Stage};
 
@@ -79,6 +80,9 @@ pub struct Simulation {
     passes: verlet::Passes,
     wall_force1: Vec<f64>,
     wall_force2: Vec<f64>,
+    /// The work rates of the evaluations of `k1` and `k2` ([`crate::energy`]).
+    power1: Powers,
+    power2: Powers,
     clearance: Vec<Clearance>,
     plastic_increment: Vec<f64>,
     neighbours: NeighbourList,
@@ -95,6 +99,8 @@ pub struct Simulation {
     external_work: f64,
     wall_forces: Vec<f64>,
     wall_work: Vec<f64>,
+    /// The rest of the energy account.
+    account: Account,
     max_wall_speed: f64,
     timers: [f64; 5],
 }
@@ -145,6 +151,8 @@ impl Simulation {
             passes: verlet::Passes::default(),
             wall_force1: vec![0.0; n * nw],
             wall_force2: vec![0.0; n * nw],
+            power1: Powers::default(),
+            power2: Powers::default(),
             clearance: vec![Clearance::UNKNOWN; n * nw],
             plastic_increment: vec![0.0; n],
             neighbours: NeighbourList::new(n, radius, stride),
@@ -159,6 +167,7 @@ impl Simulation {
             external_work: 0.0,
             wall_forces: vec![0.0; nw],
             wall_work: vec![0.0; nw],
+            account: Account::default(),
             max_wall_speed,
             timers: [0.0; 5],
         };
@@ -227,10 +236,13 @@ impl Simulation {
             self.wall_work[w] += f * ds;
             self.external_work += f * ds;
         }
+        // The energy account's work rates by the same trapezoid as the walls' work.
+        self.account.add_step(dt, &self.power1, &self.power2);
         if carry {
             // The rates at the step's end start the next step.
             std::mem::swap(&mut self.k1, &mut self.k2);
             std::mem::swap(&mut self.wall_force1, &mut self.wall_force2);
+            std::mem::swap(&mut self.power1, &mut self.power2);
             self.k1_current = true;
         }
         self.t += dt;
@@ -242,9 +254,11 @@ impl Simulation {
             self.neighbours.built_at(),
             &self.mass,
             &self.plastic_increment,
+            &self.phys,
             &mut self.plastic_work,
         );
         let (kinetic, finite) = (tot.kinetic, tot.finite);
+        self.account.elastic = tot.elastic;
         self.displacement = tot.displacement;
         self.kinetic = kinetic;
         self.v_max = tot.v_max;
@@ -392,6 +406,36 @@ impl Simulation {
     /// Work done by all walls so far, N mm/mm.
     pub fn external_work(&self) -> f64 {
         self.external_work
+    }
+
+    /// The energy account so far ([`crate::energy`]): where the initial kinetic energy and
+    /// the walls' work went.
+    pub fn energy(&self) -> EnergyTerms {
+        let a = &self.account;
+        EnergyTerms {
+            input: self.kinetic0 + self.external_work,
+            kinetic: self.kinetic,
+            elastic: a.elastic,
+            plastic: self.plastic_work,
+            viscous: a.viscous,
+            artificial_stress: a.artificial_stress,
+            contact_stored: a.spring,
+            contact_dissipated: a.contact - a.spring,
+            stress_work: a.stress,
+        }
+    }
+
+    /// Elastic energy of particle `a` (the audit's elastic term is their sum), N mm/mm.
+    pub fn elastic_energy(&self, a: usize) -> f64 {
+        let ph = &self.phys;
+        crate::energy::elastic_energy(
+            self.mass[a],
+            self.now.rho[a],
+            self.now.s[a],
+            ph.bulk,
+            ph.shear,
+            ph.rho0,
+        )
     }
 
     /// Largest particle speed, mm/s.

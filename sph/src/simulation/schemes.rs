@@ -6,6 +6,7 @@
 use super::timers::Stage;
 use super::{Failure, Simulation};
 use crate::contact::apply_contact;
+use crate::energy::Powers;
 use crate::integrator;
 use crate::rates::{pair_pass, prepare};
 use crate::verlet;
@@ -79,12 +80,12 @@ impl Simulation {
         );
         let t3 = Instant::now();
         // Step 4, pass B at x_{n+1}: a_{n+1} from sigma_{n+1}, M^-1_{n+1} and Pi(v_{n+1/2}).
-        verlet::force_pass(&self.phys, &self.prep, &mut self.passes, &mut self.k2);
+        let work = verlet::force_pass(&self.phys, &self.prep, &mut self.passes, &mut self.k2);
         let t4 = Instant::now();
         // Step 4: the walls' contact at (x_{n+1}, v_{n+1/2}, t_{n+1}).
         let (now, t) = (&self.now, self.t + dt);
         let contact = self.contact;
-        apply_contact(
+        let touch = apply_contact(
             &self.walls,
             contact,
             self.spacing,
@@ -96,6 +97,7 @@ impl Simulation {
             &mut self.wall_force2,
             &mut self.clearance,
         )?;
+        self.power2 = Powers::new(work, touch.power, touch.spring);
         let t5 = Instant::now();
         // Step 5: v_{n+1} = v_{n+1/2} + dt/2 a_{n+1}.
         verlet::kick(dt, &mut self.now.v, &self.k2);
@@ -125,7 +127,7 @@ impl Simulation {
             &mut self.prep,
             &mut self.k1,
         );
-        verlet::force_pass(&self.phys, &self.prep, &mut self.passes, &mut self.k1);
+        let work = verlet::force_pass(&self.phys, &self.prep, &mut self.passes, &mut self.k1);
         let now = &self.now;
         let r = apply_contact(
             &self.walls,
@@ -140,12 +142,14 @@ impl Simulation {
             &mut self.clearance,
         );
         self.timers[Stage::Assembly as usize] += t0.elapsed().as_secs_f64();
+        let touch = r?;
+        self.power1 = Powers::new(work, touch.power, touch.spring);
         self.k1_current = true;
-        r
+        Ok(())
     }
 
     /// Rates of the current (`predicted = false`) or predicted state at time `t`, with
-    /// wall contact, into `k1` or `k2`.
+    /// wall contact, into `k1` or `k2` (and their work rates into `power1` or `power2`).
     pub(super) fn evaluate(&mut self, predicted: bool, t: f64) -> Result<(), Failure> {
         let t0 = Instant::now();
         let st = if predicted { &self.pred } else { &self.now };
@@ -154,7 +158,7 @@ impl Simulation {
         prepare(&self.phys, st, &self.mass, minv_of, &mut self.prep);
         let t1 = Instant::now();
         let rates = if predicted { &mut self.k2 } else { &mut self.k1 };
-        pair_pass(&self.phys, &self.neighbours, &self.prep, &st.s, rates, &mut self.pair_buffers);
+        let work = pair_pass(&self.phys, &self.neighbours, &self.prep, &st.s, rates, &mut self.pair_buffers);
         let t2 = Instant::now();
         let forces = if predicted { &mut self.wall_force2 } else { &mut self.wall_force1 };
         let r = apply_contact(
@@ -173,6 +177,9 @@ impl Simulation {
         self.timers[Stage::Stress as usize] += (t1 - t0).as_secs_f64();
         self.timers[Stage::Assembly as usize] += (t2 - t1).as_secs_f64();
         self.timers[Stage::Contact as usize] += (t3 - t2).as_secs_f64();
-        r
+        let touch = r?;
+        *(if predicted { &mut self.power2 } else { &mut self.power1 }) =
+            Powers::new(work, touch.power, touch.spring);
+        Ok(())
     }
 }

@@ -4,6 +4,7 @@
 use super::Simulation;
 use crate::SphError;
 use crate::contact::Clearance;
+use crate::energy::{Account, Powers};
 use crate::rates::Rate;
 use crate::state::State;
 use ecap_scene::Vec2;
@@ -20,6 +21,8 @@ pub struct SimulationState {
     k1_current: bool,
     wall_force1: Vec<f64>,
     wall_force2: Vec<f64>,
+    power1: Powers,
+    power2: Powers,
     clearance: Vec<Clearance>,
     plastic_increment: Vec<f64>,
     built_at: Vec<Vec2>,
@@ -34,6 +37,7 @@ pub struct SimulationState {
     external_work: f64,
     wall_forces: Vec<f64>,
     wall_work: Vec<f64>,
+    account: Account,
     timers: [f64; 5],
 }
 
@@ -48,6 +52,8 @@ impl Simulation {
             k1_current: self.k1_current,
             wall_force1: self.wall_force1.clone(),
             wall_force2: self.wall_force2.clone(),
+            power1: self.power1,
+            power2: self.power2,
             clearance: self.clearance.clone(),
             plastic_increment: self.plastic_increment.clone(),
             built_at: self.neighbours.built_at().to_vec(),
@@ -62,6 +68,7 @@ impl Simulation {
             external_work: self.external_work,
             wall_forces: self.wall_forces.clone(),
             wall_work: self.wall_work.clone(),
+            account: self.account,
             timers: self.timers,
         }
     }
@@ -104,6 +111,8 @@ impl Simulation {
         self.k1_current = state.k1_current;
         self.wall_force1 = state.wall_force1;
         self.wall_force2 = state.wall_force2;
+        self.power1 = state.power1;
+        self.power2 = state.power2;
         self.clearance = state.clearance;
         self.plastic_increment = state.plastic_increment;
         self.displacement = state.displacement;
@@ -117,6 +126,7 @@ impl Simulation {
         self.external_work = state.external_work;
         self.wall_forces = state.wall_forces;
         self.wall_work = state.wall_work;
+        self.account = state.account;
         self.timers = state.timers;
         Ok(())
     }

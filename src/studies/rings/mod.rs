@@ -78,6 +78,8 @@ pub struct RingsRow {
     pub max_pieces: usize,
     /// Smallest largest-piece fraction of either ring at any sampled time (1: never broke).
     pub min_largest_piece: f64,
+    /// Largest |energy balance residual| at any sampled time.
+    pub max_abs_energy_residual: f64,
     /// Whether the rings bounced back (`final_velocity_ratio < REBOUND`).
     pub rebounded: bool,
     /// Whether a ring broke (`min_largest_piece < BROKEN`).
@@ -92,6 +94,7 @@ impl RingsRow {
             kinetic_ratio: 1.0,
             pieces: 0,
             largest_piece: 1.0,
+            energy: Default::default(),
         });
         let min_largest = run.history.iter().map(|s| s.largest_piece).fold(1.0, f64::min);
         RingsRow {
@@ -106,6 +109,7 @@ impl RingsRow {
             final_pieces: last.pieces,
             max_pieces: run.max_pieces(),
             min_largest_piece: min_largest,
+            max_abs_energy_residual: run.max_abs_energy_residual(),
             rebounded: run.status == Status::Completed && last.left_velocity_ratio < REBOUND,
             broke: min_largest < BROKEN,
             variant,

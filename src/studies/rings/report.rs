@@ -30,6 +30,7 @@ pub(super) fn write_report(case: &RingsCase, rows: &[RingsRow], runs: &[RingsRun
         "final_pieces",
         "max_pieces",
         "min_largest_piece",
+        "max_abs_energy_residual",
         "rebounded",
         "broke",
     ])?;
@@ -49,6 +50,7 @@ pub(super) fn write_report(case: &RingsCase, rows: &[RingsRow], runs: &[RingsRun
             r.final_pieces.to_string(),
             r.max_pieces.to_string(),
             r.min_largest_piece.to_string(),
+            r.max_abs_energy_residual.to_string(),
             r.rebounded.to_string(),
             r.broke.to_string(),
         ])?;
@@ -99,13 +101,13 @@ pub(super) fn write_report(case: &RingsCase, rows: &[RingsRow], runs: &[RingsRun
     )?;
     writeln!(
         md,
-        "| variant | what it changes | outcome | v_left/u0 at end | KE/KE0 at end | pieces at end (most) | smallest largest piece | steps | wall (s) |"
+        "| variant | what it changes | outcome | v_left/u0 at end | KE/KE0 at end | pieces at end (most) | smallest largest piece | energy residual (max) | steps | wall (s) |"
     )?;
-    writeln!(md, "|---|---|---|---|---|---|---|---|---|")?;
+    writeln!(md, "|---|---|---|---|---|---|---|---|---|---|")?;
     for r in rows {
         writeln!(
             md,
-            "| {} | {} | {} | {:+.3} | {:.3} | {} ({}) | {:.1} % | {} | {:.1} |",
+            "| {} | {} | {} | {:+.3} | {:.3} | {} ({}) | {:.1} % | {:.2} % | {} | {:.1} |",
             r.variant.name,
             r.variant.description,
             r.verdict(),
@@ -114,6 +116,7 @@ pub(super) fn write_report(case: &RingsCase, rows: &[RingsRow], runs: &[RingsRun
             r.final_pieces,
             r.max_pieces,
             100.0 * r.min_largest_piece,
+            100.0 * r.max_abs_energy_residual,
             r.steps,
             r.wall_s
         )?;

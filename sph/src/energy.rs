@@ -1,0 +1,157 @@
+//! The energy audit (issue 13): every term of the energy account computed where its physics
+//! happens, so that the work put in (piston work, initial kinetic energy) can be traced to
+//! where it went.
+//!
+//! - kinetic energy `sum m v²/2` and elastic energy (below): states, at each step's end;
+//! - plastic work: the radial return's dissipation `V (sigma_y + H d_eps_p/2) d_eps_p`
+//!   ([`crate::integrator`], [`crate::verlet`]);
+//! - the pair terms of the momentum equation ([`crate::rates::momentum_term`]): the body
+//!   does work on each at the rate `-sum_pairs m_a m_b (T_ab . grad_a W_ab) . v_ab` with
+//!   `T_ab` the term's share: the artificial viscosity's `-Pi_ab I` (dissipated), the
+//!   artificial stress's `(R_a + R_b) f_ab^n` (work against it; it has no store, so negative
+//!   work is energy it created) and, as a diagnostic, the stress's
+//!   `sigma_a M_a^-1/rho_a² + sigma_b M_b^-1/rho_b²`, whose work the continuum would find
+//!   in the elastic and plastic terms;
+//! - the penalty contact ([`crate::contact`]): the body works on it at
+//!   `sum f_n (v - u_wall) . n`; the springs store `k delta²/2`, the rest is dissipated.
+//!
+//! The rates are evaluated with each stage's rates and integrated by the trapezoid rule of
+//! the step's two evaluations (the rule the piston work uses: Heun's two stages; the two
+//! ends of a kick–drift–kick or Störmer–Verlet step). Every sum runs in a fixed order
+//! (blocks of the pair pass, chunks of particles), so the account does not depend on the
+//! thread count. Observation only: nothing here feeds back into the solution.
+//!
+//! Elastic energy of a particle of mass `m`, density `rho` and deviator `S`: the equation
+//! of state `p = K (rho/rho0 - 1)` stores `m (K/rho0) (ln(rho/rho0) + rho0/rho - 1)` (the
+//! integral of `p/rho² drho`, which is `V p²/2K` to first order), the deviator
+//! `(m/rho) S:S/4G` (`S:S` with all four plane-strain components).
+
+use std::ops::AddAssign;
+
+/// The rates of work the body does on each term of one pair, divided by `m_a m_b`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(crate) struct PairWork {
+    /// Against the stress term.
+    pub stress: f64,
+    /// Against the artificial viscosity (dissipated, >= 0).
+    pub viscous: f64,
+    /// Against the artificial stress.
+    pub artificial_stress: f64,
+}
+
+impl AddAssign for PairWork {
+    fn add_assign(&mut self, o: PairWork) {
+        self.stress += o.stress;
+        self.viscous += o.viscous;
+        self.artificial_stress += o.artificial_stress;
+    }
+}
+
+impl PairWork {
+    /// The rates scaled by `k` (the pair's `m_a m_b`).
+    #[inline(always)]
+    pub fn scaled(self, k: f64) -> PairWork {
+        PairWork {
+            stress: k * self.stress,
+            viscous: k * self.viscous,
+            artificial_stress: k * self.artificial_stress,
+        }
+    }
+}
+
+/// The work rates of one evaluation of the rates (a stage), N mm/mm per s, and the contact
+/// springs' stored energy at it, N mm/mm.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub(crate) struct Powers {
+    /// Against the momentum equation's stress term.
+    pub stress: f64,
+    /// Dissipated by the artificial viscosity.
+    pub viscous: f64,
+    /// Against the artificial stress.
+    pub artificial_stress: f64,
+    /// On the penalty contact, `sum f_n (v - u_wall) . n`.
+    pub contact: f64,
+    /// Stored in the contact springs, `sum k delta²/2`.
+    pub spring: f64,
+}
+
+impl Powers {
+    /// The pair pass's rates with the contact's.
+    pub fn new(pairs: PairWork, contact: f64, spring: f64) -> Powers {
+        Powers {
+            stress: pairs.stress,
+            viscous: pairs.viscous,
+            artificial_stress: pairs.artificial_stress,
+            contact,
+            spring,
+        }
+    }
+}
+
+/// The running account of a simulation beside its kinetic energy, plastic and wall work.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub(crate) struct Account {
+    /// Elastic energy at the last step's end.
+    pub elastic: f64,
+    /// Work against the stress term so far.
+    pub stress: f64,
+    /// Dissipated by the artificial viscosity so far.
+    pub viscous: f64,
+    /// Work against the artificial stress so far.
+    pub artificial_stress: f64,
+    /// Work on the penalty contact so far.
+    pub contact: f64,
+    /// Stored in the contact springs at the last step's end evaluation.
+    pub spring: f64,
+}
+
+impl Account {
+    /// Adds a step of `dt` whose two evaluations had the rates `p1` and `p2` (trapezoid);
+    /// the stored spring energy is the second's.
+    pub fn add_step(&mut self, dt: f64, p1: &Powers, p2: &Powers) {
+        let h = 0.5 * dt;
+        self.stress += h * (p1.stress + p2.stress);
+        self.viscous += h * (p1.viscous + p2.viscous);
+        self.artificial_stress += h * (p1.artificial_stress + p2.artificial_stress);
+        self.contact += h * (p1.contact + p2.contact);
+        self.spring = p2.spring;
+    }
+}
+
+/// Elastic energy of a particle of mass `m`, density `rho`, deviator `s` (module comment),
+/// with bulk modulus `bulk`, shear modulus `shear` and reference density `rho0`.
+#[inline(always)]
+pub(crate) fn elastic_energy(m: f64, rho: f64, s: [f64; 4], bulk: f64, shear: f64, rho0: f64) -> f64 {
+    let x = rho / rho0 - 1.0;
+    // ln(1 + x) - x/(1 + x) = x²/2 - 2x³/3 + ..., without the cancellation of the plain form.
+    let volumetric = m * bulk / rho0 * (x.ln_1p() - x / (1.0 + x));
+    let ss = s[0] * s[0] + s[1] * s[1] + s[2] * s[2] + 2.0 * s[3] * s[3];
+    volumetric + m / rho * ss / (4.0 * shear)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The volumetric store is the integral of `p/rho² drho` (`p = K (rho/rho0 - 1)`):
+    /// its derivative in `rho` is `m p/rho²`, checked by central differences in compression
+    /// and tension, and it is `V p²/2K` to first order.
+    #[test]
+    fn volumetric_energy_integrates_the_equation_of_state() {
+        let (m, k, g, rho0) = (2.0, 1.5e5, 4.6e4, 9e-9);
+        for x in [-0.02, -1e-3, 1e-3, 0.02] {
+            let rho = rho0 * (1.0 + x);
+            let d = 1e-6 * rho0;
+            let de = (elastic_energy(m, rho + d, [0.0; 4], k, g, rho0)
+                - elastic_energy(m, rho - d, [0.0; 4], k, g, rho0))
+                / (2.0 * d);
+            let p = k * x;
+            assert!((de / (m * p / (rho * rho)) - 1.0).abs() < 1e-6, "x {x}: {de:e}");
+            let linear = m / rho * p * p / (2.0 * k);
+            assert!((elastic_energy(m, rho, [0.0; 4], k, g, rho0) / linear - 1.0).abs() < 2.0 * x.abs());
+        }
+        // Deviatoric: V S:S/4G with the zz component and twice the shear.
+        let e = elastic_energy(m, rho0, [1.0, -2.0, 1.0, 3.0], k, g, rho0);
+        assert!((e - m / rho0 * (1.0 + 4.0 + 1.0 + 18.0) / (4.0 * g)).abs() < 1e-12 * e);
+    }
+}
