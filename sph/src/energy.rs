@@ -2,7 +2,8 @@
 //! happens, so that the work put in (piston work, initial kinetic energy) can be traced to
 //! where it went.
 //!
-//! - kinetic energy `sum m v²/2` and elastic energy (below): states, at each step's end;
+//! - kinetic energy `sum m v²/2` (at each step's end) and elastic energy (below, when the
+//!   account is read): states;
 //! - plastic work: the radial return's dissipation `V (sigma_y + H d_eps_p/2) d_eps_p`
 //!   ([`crate::integrator`], [`crate::verlet`]);
 //! - the pair terms of the momentum equation ([`crate::rates::momentum_term`]): the body
@@ -26,36 +27,49 @@
 //! integral of `p/rho² drho`, which is `V p²/2K` to first order), the deviator
 //! `(m/rho) S:S/4G` (`S:S` with all four plane-strain components).
 
+use crate::rates::{Prep, Rate};
 use std::ops::AddAssign;
 
-/// The rates of work the body does on each term of one pair, divided by `m_a m_b`.
+/// The rates of work the body does on the viscous and artificial-stress parts of the
+/// momentum terms: of one pair divided by `m_a m_b` in the pair loops, then of a whole pass
+/// with `total` the rate of work on all of them, [`PairWork::sum`].
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub(crate) struct PairWork {
-    /// Against the stress term.
-    pub stress: f64,
     /// Against the artificial viscosity (dissipated, >= 0).
     pub viscous: f64,
     /// Against the artificial stress.
     pub artificial_stress: f64,
+    /// Against all pair terms (set by [`PairWork::sum`]).
+    pub total: f64,
 }
 
 impl AddAssign for PairWork {
     fn add_assign(&mut self, o: PairWork) {
-        self.stress += o.stress;
         self.viscous += o.viscous;
         self.artificial_stress += o.artificial_stress;
+        self.total += o.total;
     }
 }
 
 impl PairWork {
-    /// The rates scaled by `k` (the pair's `m_a m_b`).
+    /// One particle's pair sums `[viscous, artificial stress]` over `m_a`, times `m_a`.
     #[inline(always)]
-    pub fn scaled(self, k: f64) -> PairWork {
-        PairWork {
-            stress: k * self.stress,
-            viscous: k * self.viscous,
-            artificial_stress: k * self.artificial_stress,
+    pub fn of(sums: [f64; 2], m_a: f64) -> PairWork {
+        PairWork { viscous: m_a * sums[0], artificial_stress: m_a * sums[1], total: 0.0 }
+    }
+
+    /// A pass's rates: its blocks' `blocks` added in block order, and the rate of work on all
+    /// pair terms, `-sum_a m_a a_a . v_a` over the particles (in particle order) with the
+    /// pass's accelerations `rates[a].acc` (before the walls') and its records' velocities
+    /// and masses: the pair sum `-sum_pairs m_a m_b (T_ab . grad_a W_ab) . v_ab` regrouped.
+    pub fn sum(blocks: &[PairWork], prep: &[Prep], rates: &[Rate]) -> PairWork {
+        let mut w = PairWork::default();
+        for b in blocks {
+            w += *b;
         }
+        w.total =
+            -prep.iter().zip(rates).map(|(p, r)| p.m * (r.acc[0] * p.v[0] + r.acc[1] * p.v[1])).sum::<f64>();
+        w
     }
 }
 
@@ -79,7 +93,7 @@ impl Powers {
     /// The pair pass's rates with the contact's.
     pub fn new(pairs: PairWork, contact: f64, spring: f64) -> Powers {
         Powers {
-            stress: pairs.stress,
+            stress: pairs.total - pairs.viscous - pairs.artificial_stress,
             viscous: pairs.viscous,
             artificial_stress: pairs.artificial_stress,
             contact,
@@ -88,11 +102,10 @@ impl Powers {
     }
 }
 
-/// The running account of a simulation beside its kinetic energy, plastic and wall work.
+/// The running account of a simulation beside its kinetic energy, plastic and wall work
+/// (the elastic energy, a state, is summed when asked for: [`elastic_total`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub(crate) struct Account {
-    /// Elastic energy at the last step's end.
-    pub elastic: f64,
     /// Work against the stress term so far.
     pub stress: f64,
     /// Dissipated by the artificial viscosity so far.
@@ -127,6 +140,12 @@ pub(crate) fn elastic_energy(m: f64, rho: f64, s: [f64; 4], bulk: f64, shear: f6
     let volumetric = m * bulk / rho0 * (x.ln_1p() - x / (1.0 + x));
     let ss = s[0] * s[0] + s[1] * s[1] + s[2] * s[2] + 2.0 * s[3] * s[3];
     volumetric + m / rho * ss / (4.0 * shear)
+}
+
+/// Elastic energy of particles of mass `m`, density `rho` and deviator `s` (summed in
+/// particle order), with the moduli and reference density of [`elastic_energy`].
+pub(crate) fn elastic_total(m: &[f64], rho: &[f64], s: &[[f64; 4]], bulk: f64, shear: f64, rho0: f64) -> f64 {
+    m.iter().zip(rho).zip(s).map(|((&m, &rho), &s)| elastic_energy(m, rho, s, bulk, shear, rho0)).sum()
 }
 
 #[cfg(test)]

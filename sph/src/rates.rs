@@ -203,10 +203,7 @@ pub(crate) fn pair_pass(
     rates.par_iter_mut().enumerate().with_min_len(256).for_each(|(i, out)| {
         *out = finish(ph, &prep[i], s[i], buf.total(i));
     });
-    works.into_iter().fold(PairWork::default(), |mut acc, w| {
-        acc += w;
-        acc
-    })
+    PairWork::sum(&works, prep, rates)
 }
 
 /// One past the highest particle the pairs of particles `lo..end` in `nl` reach.
@@ -227,6 +224,8 @@ pub(crate) struct Pair {
     pub grad: Vec2,
     /// `v_a - v_b`, mm/s.
     pub dv: Vec2,
+    /// `W'(r)/r`, 1/mm⁴.
+    pub g: f64,
 }
 
 impl Pair {
@@ -234,7 +233,7 @@ impl Pair {
     /// value `w` and `g = W'(r)/r`.
     #[inline(always)]
     pub fn new(pa: &Prep, pb: &Prep, dx: Vec2, r2: f64, w: f64, g: f64) -> Pair {
-        Pair { dx, r2, w, grad: [g * dx[0], g * dx[1]], dv: [pa.v[0] - pb.v[0], pa.v[1] - pb.v[1]] }
+        Pair { dx, r2, w, grad: [g * dx[0], g * dx[1]], dv: [pa.v[0] - pb.v[0], pa.v[1] - pb.v[1]], g }
     }
 }
 
@@ -279,19 +278,17 @@ pub(crate) fn kinematic_terms(
 /// Pair (a, b)'s momentum product `T_ab . grad_a W_ab` with
 /// `T_ab = sigma_a M_a^-1/rho_a² + sigma_b M_b^-1/rho_b² + (R_a + R_b) f_ab^n - Pi_ab I`;
 /// a gets `+m_b` times it, b `-m_a` (antisymmetric: momentum is conserved). With it, the
-/// rates of work the body does on each part of `T_ab` over `m_a m_b` ([`crate::energy`]):
-/// `-(T_part . grad_a W_ab) . v_ab`.
+/// rates of work the body does on its viscous and artificial-stress parts, over `m_a m_b`
+/// ([`crate::energy`]): `-(T_part . grad_a W_ab) . v_ab`.
 #[inline(always)]
-pub(crate) fn momentum_term(ph: &Physics, pa: &Prep, pb: &Prep, pair: &Pair) -> (Vec2, PairWork) {
-    let Pair { dx, r2, w, grad, dv } = *pair;
+pub(crate) fn momentum_term(ph: &Physics, pa: &Prep, pb: &Prep, pair: &Pair) -> (Vec2, [f64; 2]) {
+    let Pair { dx, r2, w, grad, dv, g } = *pair;
     // Monaghan viscosity and Gray artificial stress.
     let vr = dv[0] * dx[0] + dv[1] * dx[1];
     let pi = viscosity(vr, r2, ph.kernel.h(), ph.c, 0.5 * (pa.rho + pb.rho), ph.alpha, ph.beta);
-    let sr = [pa.sr[0] + pb.sr[0], pa.sr[1] + pb.sr[1], pa.sr[2] + pb.sr[2], pa.sr[3] + pb.sr[3]];
-    let (mut txx, mut txy, mut tyx, mut tyy) = (sr[0] - pi, sr[1], sr[2], sr[3] - pi);
-    let vg = dv[0] * grad[0] + dv[1] * grad[1];
-    let stress = -((sr[0] * grad[0] + sr[1] * grad[1]) * dv[0] + (sr[2] * grad[0] + sr[3] * grad[1]) * dv[1]);
-    let mut work = PairWork { stress, viscous: pi * vg, artificial_stress: 0.0 };
+    let (mut txx, mut txy, mut tyx, mut tyy) =
+        (pa.sr[0] + pb.sr[0] - pi, pa.sr[1] + pb.sr[1], pa.sr[2] + pb.sr[2], pa.sr[3] + pb.sr[3] - pi);
+    let mut artificial_stress = 0.0;
     if ph.eps_as > 0.0 {
         let q = w * ph.inv_w_dx;
         let f = match ph.n_as_int {
@@ -307,10 +304,12 @@ pub(crate) fn momentum_term(ph: &Physics, pa: &Prep, pb: &Prep, pair: &Pair) -> 
         tyy += f * r[1];
         txy += f * r[2];
         tyx += f * r[2];
-        work.artificial_stress =
+        artificial_stress =
             -f * ((r[0] * grad[0] + r[2] * grad[1]) * dv[0] + (r[2] * grad[0] + r[1] * grad[1]) * dv[1]);
     }
-    ([txx * grad[0] + txy * grad[1], tyx * grad[0] + tyy * grad[1]], work)
+    // v_ab . grad_a W_ab = g v_ab . x_ab.
+    let viscous = pi * g * vr;
+    ([txx * grad[0] + txy * grad[1], tyx * grad[0] + tyy * grad[1]], [viscous, artificial_stress])
 }
 
 /// Adds the pairs `(a, b)`, `b > a`, of particle `a` to both particles' sums in `sums`
@@ -332,6 +331,8 @@ fn half_pair_sums<const WENDLAND: bool>(
     let h = ph.kernel.h();
     let support2 = 4.0 * h * h;
     let mut own = Sums::default();
+    // The rates of work over m_a, added once per particle.
+    let mut own_work = [0.0; 2];
     for &b in nbrs {
         let b = b as usize;
         let pb = &prep[b];
@@ -350,8 +351,9 @@ fn half_pair_sums<const WENDLAND: bool>(
             own.acc.0[i] += pb.m * tg[i];
             ob.acc.0[i] -= ma * tg[i];
         }
-        *work += w.scaled(ma * pb.m);
+        own_work = [own_work[0] + pb.m * w[0], own_work[1] + pb.m * w[1]];
     }
+    *work += PairWork::of(own_work, ma);
     sums[a - lo] += own;
 }
 

@@ -229,6 +229,7 @@ pub(crate) fn force_pass(ph: &Physics, prep: &[Prep], p: &mut Passes, rates: &mu
             for a in lo..end {
                 let pa = &prep[a];
                 let mut own = AccSum::default();
+                let mut own_work = [0.0; 2];
                 for k in c.start[a - lo] as usize..c.start[a - lo + 1] as usize {
                     let (b, [w, g]) = (c.b[k] as usize, c.wg[k]);
                     let pb = &prep[b];
@@ -240,8 +241,9 @@ pub(crate) fn force_pass(ph: &Physics, prep: &[Prep], p: &mut Passes, rates: &mu
                     let ob = &mut sums[b - lo];
                     own.0 = [own.0[0] + pb.m * tg[0], own.0[1] + pb.m * tg[1]];
                     ob.0 = [ob.0[0] - pa.m * tg[0], ob.0[1] - pa.m * tg[1]];
-                    work += w.scaled(pa.m * pb.m);
+                    own_work = [own_work[0] + pb.m * w[0], own_work[1] + pb.m * w[1]];
                 }
+                work += PairWork::of(own_work, pa.m);
                 sums[a - lo] += own;
             }
             c.work = work;
@@ -251,10 +253,8 @@ pub(crate) fn force_pass(ph: &Physics, prep: &[Prep], p: &mut Passes, rates: &mu
     rates.par_iter_mut().enumerate().with_min_len(256).for_each(|(i, out)| {
         out.acc = acc.total(i).0;
     });
-    cache.iter().fold(PairWork::default(), |mut sum, c| {
-        sum += c.work;
-        sum
-    })
+    let blocks: Vec<PairWork> = cache.iter().map(|c| c.work).collect();
+    PairWork::sum(&blocks, prep, rates)
 }
 
 /// Step 5 for every particle: the kick `v_{n+1} = v_{n+1/2} + dt/2 a_{n+1}`.

@@ -254,11 +254,9 @@ impl Simulation {
             self.neighbours.built_at(),
             &self.mass,
             &self.plastic_increment,
-            &self.phys,
             &mut self.plastic_work,
         );
         let (kinetic, finite) = (tot.kinetic, tot.finite);
-        self.account.elastic = tot.elastic;
         self.displacement = tot.displacement;
         self.kinetic = kinetic;
         self.v_max = tot.v_max;
@@ -411,11 +409,11 @@ impl Simulation {
     /// The energy account so far ([`crate::energy`]): where the initial kinetic energy and
     /// the walls' work went.
     pub fn energy(&self) -> EnergyTerms {
-        let a = &self.account;
+        let (a, ph, st) = (&self.account, &self.phys, &self.now);
         EnergyTerms {
             input: self.kinetic0 + self.external_work,
             kinetic: self.kinetic,
-            elastic: a.elastic,
+            elastic: crate::energy::elastic_total(&self.mass, &st.rho, &st.s, ph.bulk, ph.shear, ph.rho0),
             plastic: self.plastic_work,
             viscous: a.viscous,
             artificial_stress: a.artificial_stress,
