@@ -962,3 +962,37 @@ fn issue12_apex_height_and_depth_at_height_have_known_answers() {
     assert!((depth_at_height(&prof, 3.0).unwrap() - 0.15).abs() < 1e-12);
     assert!(depth_at_height(&prof, 5.0).is_none(), "beyond the profile");
 }
+
+/// Issue 13: an SPH run's energy audit reaches `runs.sph.energy` of the comparison's
+/// summary (the terms, the residual and its largest value over the second half, the
+/// artificial stress's share) and the report's audit table; the FEM keeps none.
+#[test]
+fn issue13_the_energy_audit_reaches_the_summary_and_the_report() {
+    let (c, mut sph, fem) = pair(1.0, 40.0);
+    for s in &mut sph.history {
+        let w = s.plastic_work;
+        // Residual 1 % of the input; the artificial stress puts in 5 %.
+        s.energy = Some(ecap_scene::EnergyTerms {
+            input: w,
+            kinetic: 0.01 * w,
+            elastic: 0.02 * w,
+            plastic: 0.93 * w,
+            viscous: 0.08 * w,
+            artificial_stress: -0.05 * w,
+            contact_stored: 0.0,
+            contact_dissipated: 0.0,
+            stress_work: 0.95 * w,
+        });
+    }
+    let dir = scratch("energy");
+    let s = write_report(&c, &sph, &fem, &dir, None).expect("report");
+    let audit = s.runs.sph.energy.expect("the SPH audit");
+    assert!((audit.residual.unwrap() - 0.01).abs() < 1e-12, "{audit:?}");
+    assert!((audit.max_abs_residual.unwrap() - 0.01).abs() < 1e-12);
+    assert!((audit.artificial_stress_fraction.unwrap() + 0.05).abs() < 1e-12);
+    assert!(s.runs.fem.energy.is_none(), "the FEM keeps no audit");
+    let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    let row = md.lines().find(|l| l.starts_with("| residual (input − terms)")).expect("the audit table");
+    assert!(row.ends_with("| 1.00 % |"), "{row}");
+    assert!(md.contains("| artificial stress (negative: put in) |"));
+}
