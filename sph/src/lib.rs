@@ -9,15 +9,18 @@ pub mod cell_list;
 pub mod checkpoint;
 mod contact;
 pub mod ecap;
+mod energy;
 pub mod gray2001_artificial_stress;
 mod integrator;
 pub mod jaumann;
 pub mod kernel;
 pub mod monaghan1992_viscosity;
+mod pair_pass;
 mod rates;
 pub mod rings;
 pub mod simulation;
 mod state;
+mod verlet;
 pub mod walls;
 
 pub use body::{Body, Particles};
