@@ -1,4 +1,5 @@
-//! Bakes the solver revisions (content hashes of `scene/`+`sph/` and `scene/`+`fem/`) into the
+//! Bakes the solver revisions (content hashes of `scene/`+`sph/` and `scene/`+`fem/`, each less
+//! the other method's settings) into the
 //! binary, so the run cache survives rebuilds of everything else.
 
 #[path = "src/revision.rs"]
@@ -8,14 +9,14 @@ use std::path::Path;
 
 fn main() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    for (var, crates) in
+    for (var, sources) in
         [("ECAP_SPH_REVISION", revision::SPH_SOURCES), ("ECAP_FEM_REVISION", revision::FEM_SOURCES)]
     {
-        for c in crates {
+        for c in sources.crates {
             println!("cargo::rerun-if-changed={}", root.join(c).join("src").display());
             println!("cargo::rerun-if-changed={}", root.join(c).join("Cargo.toml").display());
         }
-        let rev = revision::source_revision(root, crates).expect("reading the solver sources");
+        let rev = revision::source_revision(root, &sources).expect("reading the solver sources");
         println!("cargo::rustc-env={var}={rev}");
     }
 }

@@ -2,7 +2,7 @@
 //!
 //! Key = SHA-256 of the entry schema, the method, its solver revision (the content hash of
 //! its crates' source, [`crate::revision`], baked in at build time), the scene tables of the
-//! case (die, billet, material, process) and the method's settings at the run's resolution.
+//! case (die, billet, material, process, and contact when it has friction) and the method's settings at the run's resolution.
 //! Reports, gates, references and descriptions are not in it, so editing them, or rebuilding
 //! after a change to `compare/` or `src/`, reuses every run. Entries are written atomically
 //! (temporary file, rename), one file each, so processes sharing a folder never clash.
@@ -41,6 +41,8 @@ struct KeyInput<'a> {
     billet: &'a ecap_scene::case::BilletSpec,
     material: &'a ecap_scene::case::MaterialSpec,
     process: &'a ecap_scene::case::ProcessSpec,
+    #[serde(skip_serializing_if = "ecap_scene::case::ContactSpec::is_frictionless")]
+    contact: &'a ecap_scene::case::ContactSpec,
     settings: serde_json::Value,
 }
 
@@ -65,6 +67,7 @@ pub fn key_with_revision(case: &Case, method: Method, resolution_mm: f64, revisi
         billet: &f.billet,
         material: &f.material,
         process: &f.process,
+        contact: &f.contact,
         settings: settings(case, method)?,
     };
     let text = serde_json::to_string(&input).context("serialising the cache key")?;

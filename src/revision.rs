@@ -6,15 +6,26 @@
 use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};
 
-/// The crates whose source decides an SPH result (paths from the workspace root).
-pub const SPH_SOURCES: &[&str] = &["scene", "sph"];
-/// The crates whose source decides an FEM result.
-pub const FEM_SOURCES: &[&str] = &["scene", "fem"];
+/// The source that decides a method's results: whole crates (paths from the workspace
+/// root), less the shared files only the other method reads.
+pub struct Sources {
+    /// Crates hashed whole: `Cargo.toml` and everything under `src/`.
+    pub crates: &'static [&'static str],
+    /// Files of those crates left out.
+    pub exclude: &'static [&'static str],
+}
 
-/// Each crate's `Cargo.toml` and every file under its `src/`, sorted by path.
-pub fn source_files(root: &Path, crates: &[&str]) -> std::io::Result<Vec<PathBuf>> {
+/// What decides an SPH result: the scene without the FEM's settings, and the SPH.
+pub const SPH_SOURCES: Sources =
+    Sources { crates: &["scene", "sph"], exclude: &["scene/src/fem_settings.rs"] };
+/// What decides an FEM result: the scene without the SPH's settings and the rings, and the FEM.
+pub const FEM_SOURCES: Sources =
+    Sources { crates: &["scene", "fem"], exclude: &["scene/src/sph_settings.rs", "scene/src/rings.rs"] };
+
+/// Each crate's `Cargo.toml` and every file under its `src/` but the excluded, sorted by path.
+pub fn source_files(root: &Path, sources: &Sources) -> std::io::Result<Vec<PathBuf>> {
     let mut files = Vec::new();
-    for c in crates {
+    for c in sources.crates {
         files.push(Path::new(c).join("Cargo.toml"));
         let mut stack = vec![Path::new(c).join("src")];
         while let Some(dir) = stack.pop() {
@@ -23,7 +34,7 @@ pub fn source_files(root: &Path, crates: &[&str]) -> std::io::Result<Vec<PathBuf
                 let rel = dir.join(entry.file_name());
                 if entry.file_type()?.is_dir() {
                     stack.push(rel);
-                } else {
+                } else if !sources.exclude.iter().any(|x| Path::new(x) == rel) {
                     files.push(rel);
                 }
             }
@@ -34,9 +45,9 @@ pub fn source_files(root: &Path, crates: &[&str]) -> std::io::Result<Vec<PathBuf
 }
 
 /// Hex SHA-256 over [`source_files`]: each file's relative path, its length and its bytes.
-pub fn source_revision(root: &Path, crates: &[&str]) -> std::io::Result<String> {
+pub fn source_revision(root: &Path, sources: &Sources) -> std::io::Result<String> {
     let mut h = Sha256::new();
-    for rel in source_files(root, crates)? {
+    for rel in source_files(root, sources)? {
         let bytes = std::fs::read(root.join(&rel))?;
         h.update(rel.to_string_lossy().replace('\\', "/").as_bytes());
         h.update([0]);

@@ -5,8 +5,10 @@
 
 use crate::die::Die;
 use crate::error::CaseError;
+pub use crate::fem_settings::{Element, FemSettings};
 use crate::material::Material;
 use crate::motion::Motion;
+pub use crate::sph_settings::{Integrator, Kernel, SphSettings};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -29,6 +31,10 @@ pub struct CaseFile {
     pub material: MaterialSpec,
     /// Piston stroke, speed and output frames.
     pub process: ProcessSpec,
+    /// Friction at the walls (frictionless when absent). Left out of the serialised file,
+    /// and so of the cache key, when frictionless: frictionless runs keep their keys.
+    #[serde(default, skip_serializing_if = "ContactSpec::is_frictionless")]
+    pub contact: ContactSpec,
     /// SPH numerics (resolution-independent part).
     #[serde(default)]
     pub sph: SphSettings,
@@ -122,137 +128,20 @@ fn default_ramp() -> f64 {
     1.0
 }
 
-/// SPH kernel choice.
-#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq, Default)]
-#[serde(rename_all = "snake_case")]
-pub enum Kernel {
-    /// Monaghan's cubic B-spline, support 2h.
-    CubicSpline,
-    /// Wendland C2, support 2h.
-    #[default]
-    WendlandC2,
-}
-
-/// SPH time integrator.
-#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq, Default)]
-#[serde(rename_all = "snake_case")]
-pub enum Integrator {
-    /// Kick–drift–kick velocity Verlet: one rate evaluation per step, the rates of the
-    /// step's end reused as the next step's start; stable only to CFL ≈ 0.4 (it blew up on
-    /// the hardening case at 0.25 mm and CFL 0.3), so not the default.
-    KickDriftKick,
-    /// Improved Euler (Heun) predictor–corrector, SPEC §2: two rate evaluations per step,
-    /// stable to CFL ≈ 0.7.
-    #[default]
-    PredictorCorrector,
-    /// Störmer–Verlet with the density and stress as position-like variables: one pass
-    /// for the kinematics and one for the forces per step, the kernel evaluated once;
-    /// symplectic on the linear elastic wave system (no growth up to w dt = 2).
-    Verlet,
-}
-
-/// SPH numerics; every default states its unit and reason.
-#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+/// Coulomb friction between the billet and the rigid tools (`[contact]`).
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq, Default)]
 #[serde(deny_unknown_fields, default)]
-pub struct SphSettings {
-    /// Particle spacing dx in mm; set from the chosen resolution.
-    #[serde(skip)]
-    pub spacing_mm: f64,
-    /// Smoothing kernel.
-    pub kernel: Kernel,
-    /// h / dx (1.3: the usual choice for elastic solids, Gray et al. 2001).
-    pub smoothing_ratio: f64,
-    /// CFL number C in dt = C h / (c + |v|max) (0.3: SPEC §2).
-    pub cfl: f64,
-    /// Monaghan artificial viscosity alpha (1.0: Gray et al. 2001).
-    pub viscosity_alpha: f64,
-    /// Monaghan artificial viscosity beta (1.0: Gray et al. 2001).
-    pub viscosity_beta: f64,
-    /// Artificial stress epsilon (0.3: Gray et al. 2001; 0 switches it off).
-    pub artificial_stress: f64,
-    /// Artificial stress exponent n (4: Gray et al. 2001).
-    pub artificial_stress_exponent: f64,
-    /// XSPH velocity smoothing epsilon (0: off).
-    pub xsph: f64,
-    /// Contact penalty stiffness as a multiple of the P-wave modulus over dx (dimensionless).
-    pub contact_stiffness: f64,
-    /// Corrected kernel gradient (Bonet & Lok 1999) in the velocity gradient, continuity and
-    /// momentum equations (true: exact for linear velocity fields, also at the free and
-    /// contact surfaces; false: the plain SPH sums).
-    pub gradient_correction: bool,
-    /// Time integrator (the predictor–corrector of SPEC §2; kick–drift–kick costs half per
-    /// step at the same CFL number but has half the stability margin; Störmer–Verlet costs
-    /// about half per step and does not amplify elastic waves).
-    pub integrator: Integrator,
+pub struct ContactSpec {
+    /// Coulomb coefficient mu at the die walls, in [0, 1] (0: frictionless, as in the paper).
+    pub die_friction: f64,
+    /// Coulomb coefficient mu at the piston face, in [0, 1] (0: frictionless).
+    pub piston_friction: f64,
 }
 
-impl Default for SphSettings {
-    fn default() -> Self {
-        SphSettings {
-            spacing_mm: 0.0,
-            kernel: Kernel::WendlandC2,
-            smoothing_ratio: 1.3,
-            cfl: 0.3,
-            viscosity_alpha: 1.0,
-            viscosity_beta: 1.0,
-            artificial_stress: 0.3,
-            artificial_stress_exponent: 4.0,
-            xsph: 0.0,
-            contact_stiffness: 1.0,
-            gradient_correction: true,
-            integrator: Integrator::PredictorCorrector,
-        }
-    }
-}
-
-/// The element formulation.
-#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq, Default)]
-#[serde(rename_all = "snake_case")]
-pub enum Element {
-    /// 4-node quadrilateral with F-bar (de Souza Neto et al. 1996): free of volumetric locking.
-    #[default]
-    Q4Fbar,
-    /// Plain 4-node quadrilateral, full integration: locks in isochoric flow (for studies).
-    Q4,
-}
-
-/// FEM numerics; every default states its unit and reason.
-#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
-#[serde(deny_unknown_fields, default)]
-pub struct FemSettings {
-    /// Element size in mm; set from the chosen resolution.
-    #[serde(skip)]
-    pub element_mm: f64,
-    /// Element formulation.
-    pub element: Element,
-    /// Initial and largest piston increment as a fraction of the element size (0.25: a
-    /// node crosses at most a quarter element per increment around the corner).
-    pub increment_ratio: f64,
-    /// Newton convergence: relative residual norm (1e-8).
-    pub newton_tolerance: f64,
-    /// Newton iterations per increment before a cut-back (12).
-    pub max_newton_iterations: usize,
-    /// Cut-backs (halvings) of one increment before the run fails (8).
-    pub max_cutbacks: usize,
-    /// Contact penalty as a multiple of E / element size (N/mm³ per mm; 10: penetration
-    /// about 1 % of the element at yield pressure).
-    pub penalty: f64,
-    /// Penetration beyond which the run fails, as a fraction of the element size (0.25).
-    pub max_penetration_ratio: f64,
-}
-
-impl Default for FemSettings {
-    fn default() -> Self {
-        FemSettings {
-            element_mm: 0.0,
-            element: Element::Q4Fbar,
-            increment_ratio: 0.25,
-            newton_tolerance: 1e-8,
-            max_newton_iterations: 12,
-            max_cutbacks: 8,
-            penalty: 10.0,
-            max_penetration_ratio: 0.25,
-        }
+impl ContactSpec {
+    /// Whether both coefficients are zero.
+    pub fn is_frictionless(&self) -> bool {
+        self.die_friction == 0.0 && self.piston_friction == 0.0
     }
 }
 
@@ -406,6 +295,10 @@ pub struct Scene {
     pub ramp: f64,
     /// Stroke fractions of the output frames, ascending, ending at 1.
     pub frames: Vec<f64>,
+    /// Coulomb coefficient at the die walls (0: frictionless).
+    pub die_friction: f64,
+    /// Coulomb coefficient at the piston face (0: frictionless).
+    pub piston_friction: f64,
 }
 
 impl Scene {

@@ -5,7 +5,7 @@
 use crate::case::SphSettings;
 use crate::error::CaseError;
 use crate::material::Material;
-use crate::validate::{Check, check_poisson, check_sph};
+use crate::validate::{Check, check_poisson};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -146,7 +146,7 @@ fn validate(file: RingsFile, origin: &str) -> Result<RingsCase, CaseError> {
     c.positive("material.youngs_modulus_mpa", m.youngs_modulus_mpa)?;
     let nu = m.poisson_ratio;
     check_poisson(&c, nu)?;
-    check_sph(&c, &file.sph)?;
+    crate::sph_settings::check(&c, &file.sph)?;
     let dx = file.resolution.spacing_mm;
     c.positive("resolution.spacing_mm", dx)?;
     let wall = r.outer_radius_mm - r.inner_radius_mm;

@@ -203,19 +203,20 @@ pub fn validate(f: &CaseFile, origin: &str) -> Result<Scene, CaseError> {
     frames.sort_by(f64::total_cmp);
     frames.dedup();
 
+    // Friction.
+    for (field, mu) in [
+        ("contact.die_friction", f.contact.die_friction),
+        ("contact.piston_friction", f.contact.piston_friction),
+    ] {
+        c.finite(field, mu)?;
+        if !(0.0..=1.0).contains(&mu) {
+            return Err(c.fail(field, format!("a Coulomb coefficient must be in [0, 1], got {mu}")));
+        }
+    }
+
     // Numerics.
-    check_sph(&c, &f.sph)?;
-    let fe = &f.fem;
-    c.positive("fem.increment_ratio", fe.increment_ratio)?;
-    c.positive("fem.newton_tolerance", fe.newton_tolerance)?;
-    if fe.newton_tolerance >= 1.0 {
-        return Err(c.fail("fem.newton_tolerance", "a relative tolerance must be below 1"));
-    }
-    if fe.max_newton_iterations < 2 {
-        return Err(c.fail("fem.max_newton_iterations", "at least 2 iterations are needed"));
-    }
-    c.positive("fem.penalty", fe.penalty)?;
-    c.positive("fem.max_penetration_ratio", fe.max_penetration_ratio)?;
+    crate::sph_settings::check(&c, &f.sph)?;
+    crate::fem_settings::check(&c, &f.fem)?;
 
     let res = &f.resolution;
     for (name, r) in [("coarse", &res.coarse), ("paper", &res.paper)] {
@@ -308,6 +309,8 @@ pub fn validate(f: &CaseFile, origin: &str) -> Result<Scene, CaseError> {
         piston_speed: p.piston_speed_mm_s,
         ramp: p.ramp_mm,
         frames,
+        die_friction: f.contact.die_friction,
+        piston_friction: f.contact.piston_friction,
     })
 }
 
@@ -320,30 +323,6 @@ pub(crate) fn check_poisson(c: &Check, nu: f64) -> Result<(), CaseError> {
             format!("must be in (-1, 0.5) for a stable isotropic solid, got {nu}"),
         ));
     }
-    Ok(())
-}
-
-/// The SPH numerics: ranges the solver accepts.
-pub(crate) fn check_sph(c: &Check, s: &crate::case::SphSettings) -> Result<(), CaseError> {
-    c.positive("sph.smoothing_ratio", s.smoothing_ratio)?;
-    if !(1.0..=2.5).contains(&s.smoothing_ratio) {
-        return Err(
-            c.fail("sph.smoothing_ratio", format!("h/dx must be in [1, 2.5], got {}", s.smoothing_ratio))
-        );
-    }
-    c.positive("sph.cfl", s.cfl)?;
-    if s.cfl > 2.0 {
-        return Err(c.fail("sph.cfl", format!("must be at most 2, got {}", s.cfl)));
-    }
-    c.non_negative("sph.viscosity_alpha", s.viscosity_alpha)?;
-    c.non_negative("sph.viscosity_beta", s.viscosity_beta)?;
-    c.non_negative("sph.artificial_stress", s.artificial_stress)?;
-    c.positive("sph.artificial_stress_exponent", s.artificial_stress_exponent)?;
-    c.non_negative("sph.xsph", s.xsph)?;
-    if s.xsph > 1.0 {
-        return Err(c.fail("sph.xsph", "must be in [0, 1]"));
-    }
-    c.positive("sph.contact_stiffness", s.contact_stiffness)?;
     Ok(())
 }
 

@@ -34,10 +34,13 @@ fn issue14_revisions_follow_the_solver_sources_only() {
         std::fs::copy(root.join(c).join("Cargo.toml"), tmp.path().join(c).join("Cargo.toml")).unwrap();
     }
     let revs = || {
-        (source_revision(tmp.path(), SPH_SOURCES).unwrap(), source_revision(tmp.path(), FEM_SOURCES).unwrap())
+        (
+            source_revision(tmp.path(), &SPH_SOURCES).unwrap(),
+            source_revision(tmp.path(), &FEM_SOURCES).unwrap(),
+        )
     };
     let (sph0, fem0) = revs();
-    assert_eq!(sph0, source_revision(root, SPH_SOURCES).unwrap(), "the copy hashes as the tree");
+    assert_eq!(sph0, source_revision(root, &SPH_SOURCES).unwrap(), "the copy hashes as the tree");
     assert_eq!(sph0, cache::revision(Method::Sph), "the binary's revision is the source's");
     assert_eq!(fem0, cache::revision(Method::Fem));
 
@@ -52,6 +55,16 @@ fn issue14_revisions_follow_the_solver_sources_only() {
     std::fs::write(tmp.path().join("scene/src/new_module.rs"), "//! new\n").unwrap();
     let (sph2, fem2) = revs();
     assert!(sph2 != sph1 && fem2 != fem1, "a new file in scene/ moves both");
+
+    touch(&tmp.path().join("scene/src/sph_settings.rs"));
+    let (sph3, fem3) = revs();
+    assert_ne!(sph3, sph2, "an SPH setting changed: the SPH revision moves");
+    assert_eq!(fem3, fem2, "an SPH setting changed: the FEM revision stays");
+
+    touch(&tmp.path().join("scene/src/fem_settings.rs"));
+    let (sph4, fem4) = revs();
+    assert_ne!(fem4, fem3, "an FEM setting changed: the FEM revision moves");
+    assert_eq!(sph4, sph3, "an FEM setting changed: the SPH revision stays");
 }
 
 /// The key ignores what does not decide a result (gate, references, description) and
@@ -77,6 +90,12 @@ fn issue14_keys_follow_the_scene_and_settings() {
     assert_eq!(k(&c, Method::Sph, 0.625), base, "FEM settings do not key an SPH run");
     assert_ne!(k(&c, Method::Fem, 0.625), k(&case, Method::Fem, 0.625));
     assert_ne!(cache::key_with_revision(&case, Method::Sph, 0.625, "other").unwrap(), base);
+    let mut c = case.clone();
+    c.file.contact.die_friction = 0.0;
+    assert_eq!(k(&c, Method::Fem, 0.625), k(&case, Method::Fem, 0.625), "frictionless keys as before");
+    c.file.contact.die_friction = 0.1;
+    assert_ne!(k(&c, Method::Fem, 0.625), k(&case, Method::Fem, 0.625), "friction keys both methods");
+    assert_ne!(k(&c, Method::Sph, 0.625), base);
 }
 
 /// A truncated or mislabelled entry is reported, never returned as a result.

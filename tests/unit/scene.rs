@@ -296,6 +296,13 @@ fn bad_cases_name_the_field_and_reason() {
         ),
         ("poisson_ratio = 0.33", "poisson_ratio = 0.5", &["material.poisson_ratio", "(-1, 0.5)"]),
         ("poisson_ratio = 0.33", "poisson_ratio = -1.2", &["material.poisson_ratio"]),
+        ("[process]", "[contact]\ndie_friction = 1.5\n\n[process]", &["contact.die_friction", "[0, 1]"]),
+        (
+            "[process]",
+            "[contact]\npiston_friction = -0.1\n\n[process]",
+            &["contact.piston_friction", "[0, 1]"],
+        ),
+        ("[process]", "[contact]\ndie_friction = nan\n\n[process]", &["contact.die_friction", "finite"]),
         ("channel_width_mm = 12.5", "channel_width_mm = 0.0", &["die.channel_width_mm"]),
         ("\nwidth_mm = 12.5", "\nwidth_mm = 13.0", &["billet.width_mm", "wider than the channel"]),
         ("outer_angle_deg = 45.0", "outer_angle_deg = 100.0", &["die.outer_angle_deg", "[0, 90]"]),
@@ -470,4 +477,21 @@ fn issue11_a_die_below_ninety_degrees_has_no_phantom_wall() {
         let expected = -W / phi.sin();
         assert!((y0 - expected).abs() < 1e-6 * W, "phi {phi_deg}: rests at {y0} mm, not {expected}");
     }
+}
+
+/// Issue 15: `[contact]` reaches the scene; absent, the case is frictionless and its file
+/// serialises without the table (so frictionless cache keys stay as they were).
+#[test]
+fn issue15_friction_coefficients_reach_the_scene() {
+    let c = Case::parse(
+        &with("[process]", "[contact]\ndie_friction = 0.1\npiston_friction = 0.05\n\n[process]"),
+        "f.toml",
+    )
+    .unwrap();
+    assert_eq!((c.scene.die_friction, c.scene.piston_friction), (0.1, 0.05));
+    let plain = Case::parse(GOOD, "g.toml").unwrap();
+    assert_eq!((plain.scene.die_friction, plain.scene.piston_friction), (0.0, 0.0));
+    let text = serde_json::to_string(&plain.file).unwrap();
+    assert!(!text.contains("contact"), "a frictionless file serialises without [contact]: {text}");
+    assert!(serde_json::to_string(&c.file).unwrap().contains("\"die_friction\":0.1"));
 }

@@ -1,0 +1,115 @@
+//! The SPH numerics of a case file (`[sph]`) and their checks.
+//!
+//! A file of its own so the FEM's solver revision does not hash it: an SPH-only setting
+//! never re-keys a cached FEM run (`src/revision.rs`).
+
+use crate::error::CaseError;
+use crate::validate::Check;
+use serde::{Deserialize, Serialize};
+
+/// SPH kernel choice.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Kernel {
+    /// Monaghan's cubic B-spline, support 2h.
+    CubicSpline,
+    /// Wendland C2, support 2h.
+    #[default]
+    WendlandC2,
+}
+
+/// SPH time integrator.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Integrator {
+    /// Kick–drift–kick velocity Verlet: one rate evaluation per step, the rates of the
+    /// step's end reused as the next step's start; stable only to CFL ≈ 0.4 (it blew up on
+    /// the hardening case at 0.25 mm and CFL 0.3), so not the default.
+    KickDriftKick,
+    /// Improved Euler (Heun) predictor–corrector, SPEC §2: two rate evaluations per step,
+    /// stable to CFL ≈ 0.7.
+    #[default]
+    PredictorCorrector,
+    /// Störmer–Verlet with the density and stress as position-like variables: one pass
+    /// for the kinematics and one for the forces per step, the kernel evaluated once;
+    /// symplectic on the linear elastic wave system (no growth up to w dt = 2).
+    Verlet,
+}
+
+/// SPH numerics; every default states its unit and reason.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct SphSettings {
+    /// Particle spacing dx in mm; set from the chosen resolution.
+    #[serde(skip)]
+    pub spacing_mm: f64,
+    /// Smoothing kernel.
+    pub kernel: Kernel,
+    /// h / dx (1.3: the usual choice for elastic solids, Gray et al. 2001).
+    pub smoothing_ratio: f64,
+    /// CFL number C in dt = C h / (c + |v|max) (0.3: SPEC §2).
+    pub cfl: f64,
+    /// Monaghan artificial viscosity alpha (1.0: Gray et al. 2001).
+    pub viscosity_alpha: f64,
+    /// Monaghan artificial viscosity beta (1.0: Gray et al. 2001).
+    pub viscosity_beta: f64,
+    /// Artificial stress epsilon (0.3: Gray et al. 2001; 0 switches it off).
+    pub artificial_stress: f64,
+    /// Artificial stress exponent n (4: Gray et al. 2001).
+    pub artificial_stress_exponent: f64,
+    /// XSPH velocity smoothing epsilon (0: off).
+    pub xsph: f64,
+    /// Contact penalty stiffness as a multiple of the P-wave modulus over dx (dimensionless).
+    pub contact_stiffness: f64,
+    /// Corrected kernel gradient (Bonet & Lok 1999) in the velocity gradient, continuity and
+    /// momentum equations (true: exact for linear velocity fields, also at the free and
+    /// contact surfaces; false: the plain SPH sums).
+    pub gradient_correction: bool,
+    /// Time integrator (the predictor–corrector of SPEC §2; kick–drift–kick costs half per
+    /// step at the same CFL number but has half the stability margin; Störmer–Verlet costs
+    /// about half per step and does not amplify elastic waves).
+    pub integrator: Integrator,
+}
+
+impl Default for SphSettings {
+    fn default() -> Self {
+        SphSettings {
+            spacing_mm: 0.0,
+            kernel: Kernel::WendlandC2,
+            smoothing_ratio: 1.3,
+            cfl: 0.3,
+            viscosity_alpha: 1.0,
+            viscosity_beta: 1.0,
+            artificial_stress: 0.3,
+            artificial_stress_exponent: 4.0,
+            xsph: 0.0,
+            contact_stiffness: 1.0,
+            gradient_correction: true,
+            integrator: Integrator::PredictorCorrector,
+        }
+    }
+}
+
+/// The SPH numerics: ranges the solver accepts.
+pub(crate) fn check(c: &Check, s: &SphSettings) -> Result<(), CaseError> {
+    c.positive("sph.smoothing_ratio", s.smoothing_ratio)?;
+    if !(1.0..=2.5).contains(&s.smoothing_ratio) {
+        return Err(
+            c.fail("sph.smoothing_ratio", format!("h/dx must be in [1, 2.5], got {}", s.smoothing_ratio))
+        );
+    }
+    c.positive("sph.cfl", s.cfl)?;
+    if s.cfl > 2.0 {
+        return Err(c.fail("sph.cfl", format!("must be at most 2, got {}", s.cfl)));
+    }
+    c.non_negative("sph.viscosity_alpha", s.viscosity_alpha)?;
+    c.non_negative("sph.viscosity_beta", s.viscosity_beta)?;
+    c.non_negative("sph.artificial_stress", s.artificial_stress)?;
+    c.positive("sph.artificial_stress_exponent", s.artificial_stress_exponent)?;
+    c.non_negative("sph.xsph", s.xsph)?;
+    if s.xsph > 1.0 {
+        return Err(c.fail("sph.xsph", "must be in [0, 1]"));
+    }
+    c.positive("sph.contact_stiffness", s.contact_stiffness)?;
+    Ok(())
+}
