@@ -492,6 +492,6 @@ fn issue15_friction_coefficients_reach_the_scene() {
     let plain = Case::parse(GOOD, "g.toml").unwrap();
     assert_eq!((plain.scene.die_friction, plain.scene.piston_friction), (0.0, 0.0));
     let text = serde_json::to_string(&plain.file).unwrap();
-    assert!(!text.contains("contact"), "a frictionless file serialises without [contact]: {text}");
+    assert!(!text.contains("\"contact\""), "a frictionless file serialises without [contact]: {text}");
     assert!(serde_json::to_string(&c.file).unwrap().contains("\"die_friction\":0.1"));
 }
