@@ -86,8 +86,16 @@ pub struct Entry {
     pub schema: u32,
     /// The key the entry was stored under.
     pub key: String,
-    /// The solver revision that produced it.
+    /// The solver revision that produced it (or, adopted, the one that reproduces it).
     pub revision: String,
+    /// The revision that computed the run when it was adopted by a later one that
+    /// reproduces that revision's runs bit for bit ([`crate::adopt`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub adopted_from: Option<String>,
+    /// The case file the run was made from (variants included), so the entry can be re-keyed
+    /// and re-run without the file (absent in entries written before it was kept).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub case_file: Option<ecap_scene::CaseFile>,
     /// The run.
     pub result: RunResult,
 }
@@ -127,12 +135,29 @@ pub fn load(dir: &Path, key: &str) -> Lookup {
     }
 }
 
-/// Stores `result` under `key` in `dir` atomically.
-pub fn store(dir: &Path, key: &str, result: &RunResult) -> Result<()> {
+/// Stores `result` of `case` under `key` in `dir` atomically.
+pub fn store(dir: &Path, key: &str, case: &Case, result: &RunResult) -> Result<()> {
+    store_entry(dir, key, Some(case), result, None)
+}
+
+/// Stores `result`, computed by revision `from`, under this binary's `key` ([`crate::adopt`]).
+pub fn store_adopted(dir: &Path, key: &str, case: &Case, result: &RunResult, from: &str) -> Result<()> {
+    store_entry(dir, key, Some(case), result, Some(from.to_string()))
+}
+
+fn store_entry(
+    dir: &Path,
+    key: &str,
+    case: Option<&Case>,
+    result: &RunResult,
+    adopted_from: Option<String>,
+) -> Result<()> {
     let entry = Entry {
         schema: ENTRY_SCHEMA,
         key: key.to_string(),
         revision: revision(result.method).to_string(),
+        adopted_from,
+        case_file: case.map(|c| c.file.clone()),
         result: result.clone(),
     };
     let path = entry_path(dir, key);

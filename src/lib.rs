@@ -1,6 +1,7 @@
 //! Orchestration behind the `ecap-bench` binary: running methods with a cache, the
 //! commands' bodies, and the studies (sweep, stability, rings, reproduction) with their planning.
 
+pub mod adopt;
 pub mod cache;
 pub mod checkpoint;
 pub mod commands;

@@ -269,6 +269,28 @@ enum CacheAction {
     /// Remove entries whose solver revision or schema is not this binary's, unreadable ones, and
     /// checkpoints of another revision or of a run already stored.
     Prune,
+    /// Keep the runs of an earlier solver revision that this binary reproduces: re-run that
+    /// revision's cheap entries, and only if every one comes out identical (all but timings and
+    /// memory) store all its entries under this binary's keys, marked with the revision that
+    /// computed them. For changes that leave a method's results untouched.
+    Adopt {
+        /// Which method's entries.
+        #[arg(long, value_enum)]
+        method: MethodArg,
+        /// The earlier revision, or a prefix of it (`cache list` shows the entries; see the
+        /// `revision` field of an entry file).
+        #[arg(long)]
+        from: String,
+        /// Re-run every entry of that revision that took at most this many seconds.
+        #[arg(long, default_value_t = 60.0)]
+        verify_under: f64,
+        /// Worker threads (default: all cores). Results do not depend on it.
+        #[arg(long)]
+        threads: Option<usize>,
+        /// No progress bars.
+        #[arg(long)]
+        quiet: bool,
+    },
 }
 
 fn main() -> ExitCode {
@@ -327,6 +349,9 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             match action {
                 CacheAction::List => commands::cache::list()?,
                 CacheAction::Prune => commands::cache::prune()?,
+                CacheAction::Adopt { method, from, verify_under, threads, quiet } => {
+                    commands::cache::adopt(method.into(), &from, verify_under, threads, quiet)?
+                }
             }
             Ok(ExitCode::SUCCESS)
         }

@@ -89,7 +89,7 @@ pub fn run_method(case: &Case, method: Method, opts: &RunOptions) -> Result<RunR
     if let Some(dir) = &opts.cache_dir
         && result.status != ecap_scene::Status::NotImplemented
     {
-        crate::cache::store(dir, &key, &result)?;
+        crate::cache::store(dir, &key, case, &result)?;
         crate::checkpoint::remove(dir, &key)?;
     }
     Ok(result)

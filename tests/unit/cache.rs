@@ -107,7 +107,8 @@ fn issue14_corrupt_entries_are_not_trusted() {
     r.reason.clear();
     let key = "0123456789abcdef0123456789abcdef";
     assert!(matches!(cache::load(dir.path(), key), Lookup::Miss));
-    cache::store(dir.path(), key, &r).unwrap();
+    let case = ecap_scene::resolve_case("fagan2012-psi45").unwrap();
+    cache::store(dir.path(), key, &case, &r).unwrap();
     match cache::load(dir.path(), key) {
         Lookup::Hit(back) => assert_eq!(*back, r),
         _ => panic!("a stored entry is found"),
@@ -121,4 +122,65 @@ fn issue14_corrupt_entries_are_not_trusted() {
     assert!(matches!(cache::load(dir.path(), other), Lookup::Corrupt(_)), "stored under another key");
     let removed = cache::prune(dir.path()).unwrap();
     assert_eq!(removed.len(), 1, "the truncated entry is pruned: {removed:?}");
+}
+
+/// Writes `result` as an entry of the solver revision `revision` (an earlier binary's).
+fn store_as(dir: &Path, revision: &str, case: &ecap_scene::Case, result: &RunResult) {
+    let key = cache::key_with_revision(case, result.method, result.resolution_mm, revision).unwrap();
+    let entry = cache::Entry {
+        schema: cache::ENTRY_SCHEMA,
+        key: key.clone(),
+        revision: revision.to_string(),
+        adopted_from: None,
+        case_file: Some(case.file.clone()),
+        result: result.clone(),
+    };
+    std::fs::write(cache::entry_path(dir, &key), serde_json::to_vec(&entry).unwrap()).unwrap();
+}
+
+/// The runs of an earlier revision are adopted only when this binary re-runs its cheap ones
+/// identically; one differing number in a re-run entry stops the adoption, and nothing is
+/// stored under this binary's keys.
+#[test]
+fn adopted_runs_are_reproduced_bit_for_bit_first() {
+    let case = ecap_scene::resolve_case("fagan2012-psi45").unwrap();
+    let opts =
+        ecap_bench::runner::RunOptions { resolution_mm: 2.0, quiet: true, fresh: true, cache_dir: None };
+    let cheap = ecap_bench::runner::run_method(&case, Method::Fem, &opts).unwrap();
+    // An expensive entry of the same revision: carried over, not re-run.
+    let mut dear = cheap.clone();
+    dear.resolution_mm = 3.0;
+    dear.cost.wall_s = 1e6;
+    let old = "0ld0000000000000000000000000000000000000000000000000000000000000";
+    let current_key = |h| cache::key(&case, Method::Fem, h).unwrap();
+
+    let bad = tempfile::tempdir().unwrap();
+    let mut tampered = cheap.clone();
+    tampered.history.last_mut().unwrap().force_n_per_mm += 1e-9;
+    store_as(bad.path(), old, &case, &tampered);
+    store_as(bad.path(), old, &case, &dear);
+    let err = ecap_bench::adopt::adopt(bad.path(), Method::Fem, "0ld", 60.0, true).unwrap_err().to_string();
+    assert!(err.contains("not reproduced") && err.contains("force_n_per_mm"), "{err}");
+    for h in [2.0, 3.0] {
+        assert!(
+            matches!(cache::load(bad.path(), &current_key(h)), Lookup::Miss),
+            "nothing adopted at {h} mm"
+        );
+    }
+
+    let good = tempfile::tempdir().unwrap();
+    store_as(good.path(), old, &case, &cheap);
+    store_as(good.path(), old, &case, &dear);
+    let a = ecap_bench::adopt::adopt(good.path(), Method::Fem, "0ld", 60.0, true).unwrap();
+    assert_eq!((a.verified.len(), a.adopted.len()), (1, 1), "{a:?}");
+    match cache::load(good.path(), &current_key(3.0)) {
+        Lookup::Hit(r) => assert_eq!(*r, dear, "the adopted entry is the earlier run"),
+        _ => panic!("the expensive entry is adopted under this binary's key"),
+    }
+    let listed = cache::list(good.path()).unwrap();
+    let adopted: Vec<_> =
+        listed.iter().filter_map(|l| l.entry.as_ref().ok()).filter(|e| e.adopted_from.is_some()).collect();
+    assert_eq!(adopted.len(), 1);
+    assert_eq!(adopted[0].adopted_from.as_deref(), Some(old));
+    assert!(listed.iter().filter(|l| l.entry.as_ref().is_ok_and(|e| e.revision != old)).all(|l| l.current()));
 }
