@@ -27,12 +27,13 @@ pub enum Integrator {
     /// the hardening case at 0.25 mm and CFL 0.3), so not the default.
     KickDriftKick,
     /// Improved Euler (Heun) predictor–corrector, SPEC §2: two rate evaluations per step,
-    /// stable to CFL ≈ 0.7.
-    #[default]
+    /// stable to CFL ≈ 0.7 (kept for the studies).
     PredictorCorrector,
     /// Störmer–Verlet with the density and stress as position-like variables: one pass
     /// for the kinematics and one for the forces per step, the kernel evaluated once;
-    /// symplectic on the linear elastic wave system (no growth up to w dt = 2).
+    /// symplectic on the linear elastic wave system (no growth up to w dt = 2). The default
+    /// (issue 13): 0.63 of Heun's CPU time a step, completes coarse psi45 to CFL 0.7.
+    #[default]
     Verlet,
 }
 
@@ -65,9 +66,9 @@ pub struct SphSettings {
     /// momentum equations (true: exact for linear velocity fields, also at the free and
     /// contact surfaces; false: the plain SPH sums).
     pub gradient_correction: bool,
-    /// Time integrator (the predictor–corrector of SPEC §2; kick–drift–kick costs half per
-    /// step at the same CFL number but has half the stability margin; Störmer–Verlet costs
-    /// about half per step and does not amplify elastic waves).
+    /// Time integrator (Störmer–Verlet: about half the cost of SPEC §2's predictor–corrector
+    /// per step, and it does not amplify elastic waves; kick–drift–kick costs half per step
+    /// but has half the stability margin).
     pub integrator: Integrator,
 }
 
@@ -85,7 +86,7 @@ impl Default for SphSettings {
             xsph: 0.0,
             contact_stiffness: 1.0,
             gradient_correction: true,
-            integrator: Integrator::PredictorCorrector,
+            integrator: Integrator::Verlet,
         }
     }
 }

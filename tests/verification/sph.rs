@@ -638,15 +638,17 @@ fn issue13_verlet_does_not_amplify_undamped_waves() {
     }
 }
 
-/// Issue 13: `sph.integrator` defaults to the predictor–corrector, selects kick–drift–kick
-/// and Störmer–Verlet by name, and an unknown scheme is a case error, not a silent default.
+/// Issue 13: `sph.integrator` defaults to Störmer–Verlet, selects kick–drift–kick and the
+/// predictor–corrector by name, and an unknown scheme is a case error, not a silent default.
 #[test]
 fn issue13_integrator_is_a_case_setting() {
     use ecap_scene::{Case, Integrator};
     let text =
         std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/cases/fagan2012-psi45.toml")).unwrap();
     let case = Case::parse(&text, "test").unwrap();
-    assert_eq!(case.sph_settings(ResolutionName::Coarse).integrator, Integrator::PredictorCorrector);
+    assert_eq!(case.sph_settings(ResolutionName::Coarse).integrator, Integrator::Verlet);
+    let pc = Case::parse(&format!("{text}\n[sph]\nintegrator = \"predictor_corrector\"\n"), "test").unwrap();
+    assert_eq!(pc.sph_settings(ResolutionName::Coarse).integrator, Integrator::PredictorCorrector);
     let kdk = Case::parse(&format!("{text}\n[sph]\nintegrator = \"kick_drift_kick\"\n"), "test").unwrap();
     assert_eq!(kdk.sph_settings(ResolutionName::Coarse).integrator, Integrator::KickDriftKick);
     let sv = Case::parse(&format!("{text}\n[sph]\nintegrator = \"verlet\"\n"), "test").unwrap();
