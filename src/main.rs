@@ -188,6 +188,9 @@ enum Command {
     },
     /// Speed against accuracy: each method at each rung of the case's resolution ladders;
     /// charts of error against wall time, observed orders, a table (out/<case>/sweep/).
+    /// With --param FIELD --values V,...: a parameter sweep instead, each value a variant of the
+    /// case run by both methods at one resolution; metrics against the value
+    /// (out/<case>/sweep-<FIELD>/).
     Sweep {
         /// Case file or bundled case name.
         case: String,
@@ -195,12 +198,21 @@ enum Command {
         #[arg(long, value_enum, value_delimiter = ',', default_value = "sph,fem")]
         methods: Vec<MethodArg>,
         /// SPH ladder in mm, comma separated (default: the case's `resolution.sph_ladder_mm`).
-        #[arg(long, value_delimiter = ',')]
+        #[arg(long, value_delimiter = ',', conflicts_with = "param")]
         sph_ladder: Option<Vec<f64>>,
         /// FEM ladder in mm, comma separated (default: the case's `resolution.fem_ladder_mm`).
-        #[arg(long, value_delimiter = ',')]
+        #[arg(long, value_delimiter = ',', conflicts_with = "param")]
         fem_ladder: Option<Vec<f64>>,
-        /// Output folder (default: out/<case>/sweep).
+        /// Parameter sweep: the case field to vary (`contact.die_friction`, `contact.piston_friction`).
+        #[arg(long, requires = "values")]
+        param: Option<String>,
+        /// Parameter sweep: the field's values, comma separated.
+        #[arg(long, value_delimiter = ',', requires = "param")]
+        values: Option<Vec<String>>,
+        /// Parameter sweep: the case's named resolution every run uses.
+        #[arg(long, value_enum, requires = "param")]
+        resolution: Option<ResolutionArg>,
+        /// Output folder (default: out/<case>/sweep, or out/<case>/sweep-<FIELD> with --param).
         #[arg(long)]
         out: Option<PathBuf>,
         #[command(flatten)]
@@ -302,8 +314,34 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
         Command::Gate { case, tolerance, out, run } => {
             commands::compare::gate(&case, tolerance, out, &(&run).into())
         }
-        Command::Sweep { case, methods, sph_ladder, fem_ladder, out, study, planning } => {
+        Command::Sweep {
+            case,
+            methods,
+            sph_ladder,
+            fem_ladder,
+            param,
+            values,
+            resolution,
+            out,
+            study,
+            planning,
+        } => {
             let methods: Vec<Method> = methods.into_iter().map(Method::from).collect();
+            if let Some(param) = param {
+                let args = commands::study::ParamArgs {
+                    field: param,
+                    values: values.unwrap_or_default(),
+                    methods,
+                    resolution: resolution.map_or(ResolutionName::Coarse, ResolutionName::from),
+                };
+                return commands::study::param_sweep(
+                    &case,
+                    &args,
+                    out,
+                    &(&study).into(),
+                    &(&planning).into(),
+                );
+            }
             commands::study::sweep(
                 &case,
                 &methods,

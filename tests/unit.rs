@@ -3,5 +3,6 @@ mod unit {
     mod cache;
     mod compare;
     mod convergence;
+    mod param_sweep;
     mod scene;
 }

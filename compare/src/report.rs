@@ -395,6 +395,14 @@ fn markdown(case: &Case, sph: &RunResult, fem: &RunResult, cmp: &Comparison) -> 
             f.process.stroke_mm, f.process.piston_speed_mm_s, f.process.ramp_mm
         ),
     );
+    row(
+        "friction (Coulomb mu) at the die walls / piston face",
+        if f.contact.is_frictionless() {
+            "frictionless (0 / 0)".to_string()
+        } else {
+            format!("{} / {}", f.contact.die_friction, f.contact.piston_friction)
+        },
+    );
     let disc = |r: &RunResult| match &r.discretisation {
         Discretisation::Particles { spacing_mm, smoothing_length_mm } => {
             format!("particles, dx {spacing_mm} mm, h {smoothing_length_mm} mm, {} particles", r.cost.points)

@@ -72,6 +72,15 @@ fn duration(s: f64) -> String {
     }
 }
 
+/// The case's Coulomb coefficients, or "frictionless" when both are zero.
+pub fn friction_line(c: &ecap_scene::case::ContactSpec) -> String {
+    if c.is_frictionless() {
+        "frictionless: Coulomb mu = 0 at the die walls and the piston face".to_string()
+    } else {
+        format!("Coulomb friction: die walls mu = {}, piston face mu = {}", c.die_friction, c.piston_friction)
+    }
+}
+
 /// What `check` prints for an ECAP case.
 fn print_check(case: &Case) {
     let s = &case.scene;
@@ -123,6 +132,8 @@ fn print_check(case: &Case) {
         s.ramp,
         s.frames
     );
+    println!("contact");
+    println!("  {}", friction_line(&f.contact));
     println!("analytical (phi, psi of the die)");
     let (phi, psi) = (s.die.phi, s.die.psi);
     println!(
@@ -149,6 +160,9 @@ fn print_check(case: &Case) {
             ""
         }
     );
+    if !f.contact.is_frictionless() {
+        println!("  (the bound is frictionless: friction at the walls raises the force)");
+    }
     for (label, r) in [("coarse", &f.resolution.coarse), ("paper", &f.resolution.paper)] {
         let nx = (s.billet_width / r.sph_spacing_mm).round() as usize;
         let ny = (s.billet_length / r.sph_spacing_mm).round() as usize;

@@ -1,11 +1,12 @@
-//! The study commands `sweep`, `stability` and `reproduce`: check their inputs, plan or
-//! check the cache ([`super::planning`]), run the studies and write their reports.
+//! The study commands `sweep` (by resolution, or by a case field with `--param`), `stability`
+//! and `reproduce`: check their inputs, plan or check the cache ([`super::planning`]), run the
+//! studies and write their reports.
 
 use super::planning::{Planning, plan_or_check};
 use super::{RunFlags, out_root, set_threads};
 use crate::studies::plan::Needed;
 use anyhow::Result;
-use ecap_scene::{AnyCase, CaseError, Method};
+use ecap_scene::{AnyCase, CaseError, Method, ResolutionName};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -18,6 +19,19 @@ pub struct StudyFlags {
     pub threads: usize,
     /// No progress bars.
     pub quiet: bool,
+}
+
+/// The parameter sweep's command-line input, as given (checked by [`param_sweep`]).
+#[derive(Clone, Debug)]
+pub struct ParamArgs {
+    /// `--param`: the dotted case field.
+    pub field: String,
+    /// `--values`, unparsed.
+    pub values: Vec<String>,
+    /// `--methods`.
+    pub methods: Vec<Method>,
+    /// `--resolution`.
+    pub resolution: ResolutionName,
 }
 
 /// `sweep`: each of `methods` at each rung of its ladder (the given one or the case's).
@@ -72,6 +86,43 @@ pub fn sweep(
     )?;
     crate::studies::sweep::report::write_sweep(&sweep, &dir)?;
     println!("sweep: {}", dir.join("table.md").display());
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `sweep --param FIELD --values V,...`: each value a case variant, each method on it at the
+/// named resolution; the report in `out/<case>/sweep-<FIELD>/` unless `out` is given.
+pub fn param_sweep(
+    case: &str,
+    param: &ParamArgs,
+    out: Option<PathBuf>,
+    study: &StudyFlags,
+    planning: &Planning,
+) -> Result<ExitCode> {
+    use crate::studies::param_sweep::{self, param::Param, param::parse_values};
+    let case = ecap_scene::resolve_case(case)?;
+    let field = Param::parse(&param.field)?;
+    let spec = param_sweep::Spec {
+        param: field,
+        values: parse_values(field, &param.values)?,
+        methods: param.methods.clone(),
+        resolution: param.resolution,
+    };
+    let needed: Vec<Needed> = param_sweep::needed(&case, &spec)?.into_iter().map(|(_, n)| n).collect();
+    if let Some(code) = plan_or_check(&needed, planning, &case.file.name)? {
+        return Ok(code);
+    }
+    let dir =
+        out.unwrap_or_else(|| out_root().join(&case.file.name).join(format!("sweep-{}", field.field())));
+    let s = param_sweep::param_sweep(
+        &case,
+        &spec,
+        &crate::cache::default_dir(),
+        study.jobs,
+        study.threads,
+        study.quiet,
+    )?;
+    param_sweep::report::write_param_sweep(&s, &dir)?;
+    println!("sweep: {}", dir.join("report.md").display());
     Ok(ExitCode::SUCCESS)
 }
 

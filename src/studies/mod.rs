@@ -1,7 +1,8 @@
 //! The studies, each in its own folder (runner, report, figures): the resolution sweep, the
-//! stability matrix, the colliding rings and the paper reproduction; beside them the planning
-//! of a study for a cluster and the helpers they share.
+//! parameter sweep, the stability matrix, the colliding rings and the paper reproduction; beside
+//! them the planning of a study for a cluster and the helpers they share.
 
+pub mod param_sweep;
 pub mod plan;
 pub mod reproduce;
 pub mod rings;

@@ -1,0 +1,133 @@
+//! The parameter sweep's figure: one metric against the parameter's value, both methods,
+//! with an optional reference level (the frictionless force bound) and failed runs marked.
+
+use ecap_compare::figures::{FEM_COLOUR, FONT, Figure, SPH_COLOUR, e2s};
+use ecap_scene::Method;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+/// One metric against the varied value.
+pub struct MetricChart {
+    /// Title.
+    pub title: String,
+    /// X axis label (the parameter).
+    pub x_desc: String,
+    /// Y axis label (the metric).
+    pub y_desc: String,
+    /// `(method, value, metric)` of the completed runs.
+    pub points: Vec<(Method, f64, f64)>,
+    /// `(method, value)` of the runs that did not complete: crosses on the lower axis.
+    pub failed: Vec<(Method, f64)>,
+    /// Every value of the sweep (the x range).
+    pub values: Vec<f64>,
+    /// A horizontal reference level: label and value.
+    pub reference: Option<(String, f64)>,
+}
+
+fn colour(m: Method) -> RGBColor {
+    match m {
+        Method::Sph => SPH_COLOUR,
+        Method::Fem => FEM_COLOUR,
+    }
+}
+
+/// `[lo, hi]` padded by 8 % of the span (or of the value, or 1, when flat), so flat data and
+/// a reference line both sit inside the frame.
+fn padded(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = values
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| (l.min(v), h.max(v)));
+    if !lo.is_finite() {
+        return (0.0, 1.0);
+    }
+    let span = hi - lo;
+    let pad = if span > 1e-9 * hi.abs().max(lo.abs()).max(1e-300) {
+        0.08 * span
+    } else if hi.abs() > 0.0 {
+        0.05 * hi.abs()
+    } else {
+        1.0
+    };
+    (lo - pad, hi + pad)
+}
+
+impl Figure for MetricChart {
+    fn size(&self) -> (u32, u32) {
+        (900, 560)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        root.fill(&WHITE).map_err(e2s)?;
+        let (x0, x1) = padded(self.values.iter().copied());
+        let (y0, y1) = padded(self.points.iter().map(|p| p.2).chain(self.reference.as_ref().map(|r| r.1)));
+        let mut chart = ChartBuilder::on(root)
+            .caption(&self.title, (FONT, 18))
+            .margin(14)
+            .x_label_area_size(48)
+            .y_label_area_size(80)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(e2s)?;
+        chart
+            .configure_mesh()
+            .x_labels(8)
+            .y_labels(8)
+            .x_desc(self.x_desc.as_str())
+            .y_desc(self.y_desc.as_str())
+            .label_style((FONT, 13))
+            .axis_desc_style((FONT, 15))
+            .draw()
+            .map_err(e2s)?;
+        if let Some((label, v)) = &self.reference {
+            let grey = RGBColor(90, 90, 90);
+            chart
+                .draw_series(DashedLineSeries::new([(x0, *v), (x1, *v)], 8, 5, grey.stroke_width(2)))
+                .map_err(e2s)?
+                .label(label.as_str())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], grey.stroke_width(2)));
+        }
+        for m in [Method::Sph, Method::Fem] {
+            let mut pts: Vec<(f64, f64)> =
+                self.points.iter().filter(|p| p.0 == m).map(|p| (p.1, p.2)).collect();
+            if pts.is_empty() {
+                continue;
+            }
+            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let c = colour(m);
+            chart
+                .draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(2)))
+                .map_err(e2s)?
+                .label(m.name().to_uppercase())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+            let marker = |x: f64, y: f64| -> DynElement<'static, DB, (f64, f64)> {
+                match m {
+                    Method::Sph => Circle::new((x, y), 5, c.filled()).into_dyn(),
+                    Method::Fem => TriangleMarker::new((x, y), 6, c.filled()).into_dyn(),
+                }
+            };
+            chart.draw_series(pts.iter().map(|p| marker(p.0, p.1))).map_err(e2s)?;
+        }
+        // Failed runs: a cross just above the lower axis, in the method's colour.
+        let y_fail = y0 + 0.03 * (y1 - y0);
+        for m in [Method::Sph, Method::Fem] {
+            let xs: Vec<f64> = self.failed.iter().filter(|f| f.0 == m).map(|f| f.1).collect();
+            if xs.is_empty() {
+                continue;
+            }
+            let c = colour(m);
+            chart
+                .draw_series(xs.iter().map(|&x| Cross::new((x, y_fail), 7, c.stroke_width(3))))
+                .map_err(e2s)?
+                .label(format!("{} failed (no value)", m.name().to_uppercase()))
+                .legend(move |(x, y)| Cross::new((x + 10, y), 6, c.stroke_width(3)));
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
+            .background_style(WHITE.mix(0.9))
+            .border_style(BLACK)
+            .label_font((FONT, 13))
+            .draw()
+            .map_err(e2s)?;
+        Ok(())
+    }
+}
