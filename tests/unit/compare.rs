@@ -996,3 +996,24 @@ fn issue13_the_energy_audit_reaches_the_summary_and_the_report() {
     assert!(row.ends_with("| 1.00 % |"), "{row}");
     assert!(md.contains("| artificial stress (negative: put in) |"));
 }
+
+/// Issue 15: the report's case table gives the friction coefficients, or says frictionless.
+#[test]
+fn issue15_the_case_table_shows_the_friction() {
+    let (mut c, sph, fem) = pair(1.0, 40.0);
+    let row = |md: &str| {
+        md.lines()
+            .find(|l| l.starts_with("| friction (Coulomb mu) at the die walls / piston face |"))
+            .map(str::to_string)
+            .expect("the friction row")
+    };
+    let dir = scratch("friction-row");
+    write_report(&c, &sph, &fem, &dir, None).expect("report");
+    let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    assert!(row(&md).ends_with("| frictionless (0 / 0) |"), "{}", row(&md));
+    c.file.contact.die_friction = 0.1;
+    c.file.contact.piston_friction = 0.05;
+    write_report(&c, &sph, &fem, &dir, None).expect("report");
+    let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    assert!(row(&md).ends_with("| 0.1 / 0.05 |"), "{}", row(&md));
+}

@@ -1,5 +1,5 @@
-//! Issue 15: the parameter sweep's inputs, variants, cache keys, plan and report, without
-//! running a solver.
+//! Issue 15: the parameter sweep's inputs, variants, cache keys, plan and report, and the
+//! friction `check` prints, without running a solver.
 
 use ecap_bench::studies::param_sweep::param::{Param, parse_values, variant};
 use ecap_bench::studies::param_sweep::{ForceBound, ParamRun, ParamSweep, Spec, StudyMetrics, needed};
@@ -227,4 +227,25 @@ fn issue15_the_sweep_command_refuses_bad_input_and_plans_every_run() {
         !dir.path().join("cache").exists()
             || std::fs::read_dir(dir.path().join("cache")).unwrap().next().is_none()
     );
+}
+
+/// Issue 15: `check` prints the friction coefficients, and "frictionless" when both are 0.
+#[test]
+fn issue15_check_prints_the_friction() {
+    let check = |name: &str| {
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("cases").join(format!("{name}.toml"));
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_ecap-bench"))
+            .arg("check")
+            .arg(path)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    };
+    let out = check("friction-psi0");
+    assert!(out.contains("die walls mu = 0.1, piston face mu = 0"), "{out}");
+    assert!(!out.contains("frictionless: Coulomb"), "{out}");
+    let out = check("fagan2012-psi0");
+    assert!(out.contains("frictionless: Coulomb mu = 0 at the die walls and the piston face"), "{out}");
 }
