@@ -24,6 +24,9 @@ pub struct MetricChart {
     pub reference: Option<(String, f64)>,
 }
 
+/// Share of the data's span added above it for the legend.
+const LEGEND_ROOM: f64 = 0.5;
+
 fn colour(m: Method) -> RGBColor {
     match m {
         Method::Sph => SPH_COLOUR,
@@ -59,7 +62,12 @@ impl Figure for MetricChart {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
         root.fill(&WHITE).map_err(e2s)?;
         let (x0, x1) = padded(self.values.iter().copied());
-        let (y0, y1) = padded(self.points.iter().map(|p| p.2).chain(self.reference.as_ref().map(|r| r.1)));
+        let ys = || self.points.iter().map(|p| p.2).chain(self.reference.as_ref().map(|r| r.1));
+        let (y0, y1) = padded(ys());
+        // Headroom for the legend above the data, so it covers no point.
+        let y1 = y1 + LEGEND_ROOM * (y1 - y0);
+        // Values all at or above zero: the axis starts (almost) at zero, not below it.
+        let y0 = if ys().all(|y| y >= 0.0) && y0 < 0.0 { -0.02 * y1 } else { y0 };
         let mut chart = ChartBuilder::on(root)
             .caption(&self.title, (FONT, 18))
             .margin(14)

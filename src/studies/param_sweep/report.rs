@@ -45,7 +45,7 @@ pub fn write_param_sweep(s: &ParamSweep, dir: &Path) -> Result<()> {
 }
 
 /// The chart of one metric: completed runs as points, failed ones as crosses; the force
-/// chart carries the frictionless bound.
+/// chart carries the frictionless bound, the dead-metal chart the area a zone counts from.
 fn chart(s: &ParamSweep, key: &str, label: &str) -> MetricChart {
     let done = |r: &&super::ParamRun| r.run.status == Status::Completed;
     let b = &s.bound;
@@ -61,8 +61,8 @@ fn chart(s: &ParamSweep, key: &str, label: &str) -> MetricChart {
             .collect(),
         failed: s.runs.iter().filter(|r| !done(r)).map(|r| (r.method, r.value)).collect(),
         values: s.values.clone(),
-        reference: (key == "mean_force_n_per_mm").then(|| {
-            (
+        reference: match key {
+            "mean_force_n_per_mm" => Some((
                 format!(
                     "frictionless {} ({}) {:.0} N/mm",
                     b.name,
@@ -70,8 +70,13 @@ fn chart(s: &ParamSweep, key: &str, label: &str) -> MetricChart {
                     b.force_n_per_mm
                 ),
                 b.force_n_per_mm,
-            )
-        }),
+            )),
+            "dead_metal_mm2" => Some((
+                format!("a zone counts from {:.0} % of the corner square", 100.0 * ZONE_SHARE),
+                ZONE_SHARE * s.corner_square_mm2,
+            )),
+            _ => None,
+        },
     }
 }
 
@@ -221,7 +226,8 @@ fn markdown(s: &ParamSweep) -> Result<String> {
     writeln!(
         md,
         "Each metric against `{}`: SPH circles, FEM triangles; crosses on the lower axis: runs that did not \
-         complete; dashed on the force chart: the frictionless bound.\n",
+         complete; dashed: on the force chart the frictionless bound, on the dead-metal chart the area from \
+         which a zone counts.\n",
         s.param
     )?;
     for (key, label) in STUDY_METRICS {
