@@ -172,19 +172,20 @@ fn issue15_the_report_keeps_failed_runs_with_their_reason() {
         bound: ForceBound { name: "Segal".into(), exact: true, force_n_per_mm: 5773.5 },
         corner_square_mm2: 39.0625,
     };
-    let dir = tempfile::tempdir().unwrap();
-    ecap_bench::studies::param_sweep::report::write_param_sweep(&s, dir.path()).unwrap();
-    let md = std::fs::read_to_string(dir.path().join("report.md")).unwrap();
+    // Kept under the target folder, so the charts can be looked at.
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("param-sweep-report");
+    let _ = std::fs::remove_dir_all(&dir);
+    ecap_bench::studies::param_sweep::report::write_param_sweep(&s, &dir).unwrap();
+    let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
     assert!(md.contains("failed at 17.5 mm: Newton did not converge at 17.5 mm"), "{md}");
     assert!(!md.contains("1234"), "a failed run's partial force is not reported as a value");
     assert!(md.contains("| 0 | +0.3 % |"), "SPH against FEM where both completed: {md}");
     assert!(md.contains("| 0.1 | – | – | – |"), "SPH against FEM skips the failed run: {md}");
-    let csv = std::fs::read_to_string(dir.path().join("table.csv")).unwrap();
+    let csv = std::fs::read_to_string(dir.join("table.csv")).unwrap();
     assert_eq!(csv.lines().count(), 5, "a header and every run");
     assert!(csv.contains("failed") && csv.contains("1234.5"));
     for (key, _) in ecap_bench::studies::param_sweep::STUDY_METRICS {
-        let png =
-            dir.path().join(format!("{}.png", ecap_bench::studies::param_sweep::report::chart_name(key)));
+        let png = dir.join(format!("{}.png", ecap_bench::studies::param_sweep::report::chart_name(key)));
         assert!(std::fs::metadata(&png).map(|m| m.len() > 10_000).unwrap_or(false), "{png:?}");
     }
 }
