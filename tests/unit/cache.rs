@@ -65,6 +65,9 @@ fn issue14_revisions_follow_the_solver_sources_only() {
     let (sph4, fem4) = revs();
     assert_ne!(fem4, fem3, "an FEM setting changed: the FEM revision moves");
     assert_eq!(sph4, sph3, "an FEM setting changed: the SPH revision stays");
+
+    touch(&tmp.path().join("scene/src/bundled.rs"));
+    assert_eq!(revs(), (sph4, fem4), "a bundled case added: no solver revision moves");
 }
 
 /// The key ignores what does not decide a result (gate, references, description) and
