@@ -15,12 +15,16 @@ pub struct Sources {
     pub exclude: &'static [&'static str],
 }
 
-/// What decides an SPH result: the scene without the FEM's settings, and the SPH.
+/// What decides an SPH result: the scene without the FEM's settings and the bundled case
+/// texts (which key runs through their tables), and the SPH.
 pub const SPH_SOURCES: Sources =
-    Sources { crates: &["scene", "sph"], exclude: &["scene/src/fem_settings.rs"] };
-/// What decides an FEM result: the scene without the SPH's settings and the rings, and the FEM.
-pub const FEM_SOURCES: Sources =
-    Sources { crates: &["scene", "fem"], exclude: &["scene/src/sph_settings.rs", "scene/src/rings.rs"] };
+    Sources { crates: &["scene", "sph"], exclude: &["scene/src/bundled.rs", "scene/src/fem_settings.rs"] };
+/// What decides an FEM result: the scene without the SPH's settings, the rings and the bundled
+/// case texts, and the FEM.
+pub const FEM_SOURCES: Sources = Sources {
+    crates: &["scene", "fem"],
+    exclude: &["scene/src/bundled.rs", "scene/src/rings.rs", "scene/src/sph_settings.rs"],
+};
 
 /// Each crate's `Cargo.toml` and every file under its `src/` but the excluded, sorted by path.
 pub fn source_files(root: &Path, sources: &Sources) -> std::io::Result<Vec<PathBuf>> {
