@@ -52,6 +52,7 @@ fn main() {
         settings: settings.clone(),
         body: body.particles(),
         walls: vec![],
+        friction: Vec::new(),
     };
     let mut sim = Simulation::new(setup).expect("setup");
     let c = 0.5 * side;

@@ -46,6 +46,7 @@ fn main() {
             Wall::Plate { point: [0.0, 0.0], normal: [0.0, -1.0], motion: Motion::FIXED },
             Wall::Plate { point: [0.0, size], normal: [0.0, 1.0], motion },
         ],
+        friction: Vec::new(),
     };
     let mut sim = Simulation::new(setup).unwrap();
     let map = std::env::var("MAP").is_ok();

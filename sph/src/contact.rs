@@ -1,8 +1,9 @@
-//! Penalty contact of the particles with the rigid walls ([`crate::walls::ContactLaw`]),
-//! added to the accelerations of one stage, with a cached clearance that skips the signed
+//! Penalty contact of the particles with the rigid walls ([`crate::walls::ContactLaw`]) and
+//! its Coulomb friction ([`crate::coulomb_friction`]), added to the accelerations of one stage, with a cached clearance that skips the signed
 //! distance of a fixed wall while a particle cannot have reached it, and the check that no
 //! particle has gone through a wall.
 
+use crate::coulomb_friction::coulomb;
 use crate::rates::Rate;
 use crate::simulation::Failure;
 use crate::walls::{ContactLaw, Wall};
@@ -35,6 +36,9 @@ pub(crate) struct ContactSums {
     pub power: f64,
     /// Energy stored in the springs, `sum k delta²/2`, N mm/mm.
     pub spring: f64,
+    /// Rate of work of the particles on the friction, `-sum f_t (v - u_wall) . t`, N mm/mm/s
+    /// (0 without friction).
+    pub friction: f64,
 }
 
 /// The deeper of two penetrations, the lower index among equals.
@@ -47,14 +51,18 @@ fn deeper(p: Option<(f64, usize)>, q: Option<(f64, usize)>) -> Option<(f64, usiz
 }
 
 /// The walls' penalty forces on particles at `x` moving at `v` at time `t`, added to
-/// `rates[a].acc` (`F / m_a`); `forces` gets each particle's normal force per wall
-/// (`walls.len()` per particle). Returns the deepest penetration and the contact's work
-/// rate and stored energy, summed in chunks of particles added in chunk order (the answer
-/// does not depend on the thread count).
+/// `rates[a].acc` (`F / m_a`), with the Coulomb friction of the walls `w` with
+/// `friction[w] != 0` (`friction` one coefficient per wall, or empty: frictionless) over a
+/// step `dt`; `forces` gets each particle's normal force per wall (`walls.len()` per
+/// particle). Returns the deepest penetration and the contact's work rates and stored
+/// energy, summed in chunks of particles added in chunk order (the answer does not depend
+/// on the thread count).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn wall_contact(
     walls: &[Wall],
     law: ContactLaw,
+    friction: &[f64],
+    dt: f64,
     x: &[Vec2],
     v: &[Vec2],
     mass: &[f64],
@@ -96,10 +104,23 @@ pub(crate) fn wall_contact(
                         worst = Some((prox.distance, a));
                     }
                     if let Some(touch) = law.touch(&prox, v[a]) {
+                        // Friction from the acceleration before this wall's forces (skipped,
+                        // not multiplied by zero, when frictionless).
+                        let mu = friction.get(w).copied().unwrap_or(0.0);
+                        let slip = (mu != 0.0).then(|| {
+                            let u = prox.velocity;
+                            let rel = [v[a][0] - u[0], v[a][1] - u[1]];
+                            coulomb(mu, touch.normal_force, prox.normal, rel, rate.acc, mass[a], dt)
+                        });
                         let f = touch.force;
                         let inv_m = 1.0 / mass[a];
                         rate.acc[0] += f[0] * inv_m;
                         rate.acc[1] += f[1] * inv_m;
+                        if let Some(s) = slip {
+                            rate.acc[0] += s.force[0] * inv_m;
+                            rate.acc[1] += s.force[1] * inv_m;
+                            sums.friction += s.power;
+                        }
                         force[w] = touch.normal_force;
                         sums.power += touch.normal_force * touch.approach;
                         sums.spring += law.spring_energy(touch.penetration);
@@ -114,16 +135,19 @@ pub(crate) fn wall_contact(
         worst: deeper(acc.worst, p.worst),
         power: acc.power + p.power,
         spring: acc.spring + p.spring,
+        friction: acc.friction + p.friction,
     })
 }
 
 /// [`wall_contact`] with the penetration check of a step: a particle centre more than
-/// `spacing/2` inside a wall is a failure. Returns the contact's work rate and stored
+/// `spacing/2` inside a wall is a failure. Returns the contact's work rates and stored
 /// energy.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn apply_contact(
     walls: &[Wall],
     law: ContactLaw,
+    friction: &[f64],
+    dt: f64,
     spacing: f64,
     x: &[Vec2],
     v: &[Vec2],
@@ -133,7 +157,7 @@ pub(crate) fn apply_contact(
     forces: &mut [f64],
     clearance: &mut [Clearance],
 ) -> Result<ContactSums, Failure> {
-    let sums = wall_contact(walls, law, x, v, mass, t, rates, forces, clearance);
+    let sums = wall_contact(walls, law, friction, dt, x, v, mass, t, rates, forces, clearance);
     if let Some((d, a)) = sums.worst
         && d > 0.5 * spacing
     {

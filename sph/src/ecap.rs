@@ -26,7 +26,8 @@ pub fn billet(scene: &Scene, settings: &SphSettings) -> Body {
     Body::rectangle(scene.billet_origin, scene.billet_width, scene.billet_length, settings.spacing_mm)
 }
 
-/// The billet, die and piston of `scene` at `settings.spacing_mm`.
+/// The billet, die and piston of `scene` at `settings.spacing_mm`, with the scene's Coulomb
+/// friction at the die walls and the piston face.
 pub fn setup(scene: &Scene, settings: &SphSettings) -> Setup {
     let w = scene.die.width;
     let piston = Wall::Plate {
@@ -39,6 +40,7 @@ pub fn setup(scene: &Scene, settings: &SphSettings) -> Setup {
         settings: settings.clone(),
         body: billet(scene, settings).particles(),
         walls: vec![Wall::Die(scene.die.clone()), piston],
+        friction: vec![scene.die_friction, scene.piston_friction],
     }
 }
 

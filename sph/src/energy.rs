@@ -14,7 +14,11 @@
 //!   `sigma_a M_a^-1/rho_a² + sigma_b M_b^-1/rho_b²`, whose work the continuum would find
 //!   in the elastic and plastic terms;
 //! - the penalty contact ([`crate::contact`]): the body works on it at
-//!   `sum f_n (v - u_wall) . n`; the springs store `k delta²/2`, the rest is dissipated.
+//!   `sum f_n (v - u_wall) . n`; the springs store `k delta²/2`, the rest is dissipated;
+//! - the Coulomb friction ([`crate::coulomb_friction`]): the body works on it at
+//!   `-sum f_t (v - u_wall) . t`, all dissipated, booked in the contact's dissipated term
+//!   (and kept apart in [`Account::friction`]); a frictionless run skips it, so its account
+//!   is bitwise the frictionless code's.
 //!
 //! The rates are evaluated with each stage's rates and integrated by the trapezoid rule of
 //! the step's two evaluations (the rule the piston work uses: Heun's two stages; the two
@@ -87,17 +91,21 @@ pub(crate) struct Powers {
     pub contact: f64,
     /// Stored in the contact springs, `sum k delta²/2`.
     pub spring: f64,
+    /// On the walls' friction, `-sum f_t (v - u_wall) . t`.
+    #[serde(default)]
+    pub friction: f64,
 }
 
 impl Powers {
-    /// The pair pass's rates with the contact's.
-    pub fn new(pairs: PairWork, contact: f64, spring: f64) -> Powers {
+    /// The pair pass's rates with the contact's (`friction`: on the walls' friction).
+    pub fn new(pairs: PairWork, contact: f64, spring: f64, friction: f64) -> Powers {
         Powers {
             stress: pairs.total - pairs.viscous - pairs.artificial_stress,
             viscous: pairs.viscous,
             artificial_stress: pairs.artificial_stress,
             contact,
             spring,
+            friction,
         }
     }
 }
@@ -116,18 +124,25 @@ pub(crate) struct Account {
     pub contact: f64,
     /// Stored in the contact springs at the last step's end evaluation.
     pub spring: f64,
+    /// Dissipated by the walls' friction so far.
+    #[serde(default)]
+    pub friction: f64,
 }
 
 impl Account {
     /// Adds a step of `dt` whose two evaluations had the rates `p1` and `p2` (trapezoid);
-    /// the stored spring energy is the second's.
-    pub fn add_step(&mut self, dt: f64, p1: &Powers, p2: &Powers) {
+    /// the stored spring energy is the second's. The friction term only when `frictional`
+    /// (a frictionless run does not touch it).
+    pub fn add_step(&mut self, dt: f64, p1: &Powers, p2: &Powers, frictional: bool) {
         let h = 0.5 * dt;
         self.stress += h * (p1.stress + p2.stress);
         self.viscous += h * (p1.viscous + p2.viscous);
         self.artificial_stress += h * (p1.artificial_stress + p2.artificial_stress);
         self.contact += h * (p1.contact + p2.contact);
         self.spring = p2.spring;
+        if frictional {
+            self.friction += h * (p1.friction + p2.friction);
+        }
     }
 }
 

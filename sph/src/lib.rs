@@ -8,6 +8,7 @@ pub mod body;
 pub mod cell_list;
 pub mod checkpoint;
 mod contact;
+mod coulomb_friction;
 pub mod ecap;
 mod energy;
 pub mod gray2001_artificial_stress;

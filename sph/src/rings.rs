@@ -106,7 +106,13 @@ pub fn setup(case: &RingsCase, settings: &SphSettings) -> Setup {
         r.outer_radius_mm,
         dx,
     ));
-    Setup { material: case.material, settings: settings.clone(), body, walls: Vec::new() }
+    Setup {
+        material: case.material,
+        settings: settings.clone(),
+        body,
+        walls: Vec::new(),
+        friction: Vec::new(),
+    }
 }
 
 /// Runs the collision to the case's end time (or to a failure), on a worker of the current

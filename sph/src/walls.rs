@@ -1,5 +1,6 @@
 //! Rigid walls the body presses against: the analytic ECAP die and flat plates (the piston,
-//! the platens of the compression test), with a frictionless penalty contact (SPEC §2).
+//! the platens of the compression test), with a penalty contact (SPEC §2) and, per wall,
+//! Coulomb friction ([`crate::coulomb_friction`]).
 //!
 //! A particle represents a `dx x dx` cell, so its material surface lies `dx/2` from its
 //! centre; contact starts when the centre comes within `dx/2` of the wall. With the
@@ -27,6 +28,25 @@ pub enum Wall {
         normal: Vec2,
         /// Motion of the plate towards the body.
         motion: Motion,
+    },
+    /// A flat plate like [`Wall::Plate`] whose face also slides along itself (a belt): the
+    /// same half-plane, the same motion along its normal, and a surface velocity along
+    /// `tangent` by `slide`. Only friction sees the slide (the geometry is the plate's), so
+    /// with both motions accelerating it puts a body at rest on it in a uniformly
+    /// accelerated frame: the friction tests' inclined plane by the equivalence principle.
+    /// Its wall work counts the normal motion only (the slide's work against friction is
+    /// not in [`Wall::travel`]'s account).
+    SlidingPlate {
+        /// A point of the plate's face at `t = 0`, mm.
+        point: Vec2,
+        /// Unit normal from the body into the plate.
+        normal: Vec2,
+        /// Motion of the plate towards the body.
+        motion: Motion,
+        /// Unit tangent of the face the slide moves along.
+        tangent: Vec2,
+        /// Motion of the face along `tangent`.
+        slide: Motion,
     },
 }
 
@@ -57,6 +77,14 @@ impl Wall {
                 let u = motion.velocity(t);
                 Proximity { distance: d, normal: *normal, velocity: [-u * normal[0], -u * normal[1]] }
             }
+            Wall::SlidingPlate { point, normal, motion, tangent, slide } => {
+                let s = motion.travel(t);
+                let face = [point[0] - s * normal[0], point[1] - s * normal[1]];
+                let d = (p[0] - face[0]) * normal[0] + (p[1] - face[1]) * normal[1];
+                let (u, w) = (motion.velocity(t), slide.velocity(t));
+                let velocity = [-u * normal[0] + w * tangent[0], -u * normal[1] + w * tangent[1]];
+                Proximity { distance: d, normal: *normal, velocity }
+            }
         }
     }
 
@@ -64,7 +92,7 @@ impl Wall {
     pub fn is_fixed(&self) -> bool {
         match self {
             Wall::Die(_) => true,
-            Wall::Plate { motion, .. } => motion.speed == 0.0,
+            Wall::Plate { motion, .. } | Wall::SlidingPlate { motion, .. } => motion.speed == 0.0,
         }
     }
 
@@ -72,7 +100,7 @@ impl Wall {
     pub fn travel(&self, t: f64) -> f64 {
         match self {
             Wall::Die(_) => 0.0,
-            Wall::Plate { motion, .. } => motion.travel(t),
+            Wall::Plate { motion, .. } | Wall::SlidingPlate { motion, .. } => motion.travel(t),
         }
     }
 
@@ -80,7 +108,7 @@ impl Wall {
     pub fn speed(&self, t: f64) -> f64 {
         match self {
             Wall::Die(_) => 0.0,
-            Wall::Plate { motion, .. } => motion.velocity(t),
+            Wall::Plate { motion, .. } | Wall::SlidingPlate { motion, .. } => motion.velocity(t),
         }
     }
 }

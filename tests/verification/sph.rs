@@ -141,6 +141,7 @@ fn p_wave_speed(integrator: ecap_scene::Integrator) {
         settings: SphSettings { integrator, ..settings(dx) },
         body: Body::rectangle([0.0, 0.0], length, width, dx).particles(),
         walls: vec![plate([0.0, 0.0], [0.0, -1.0]), plate([0.0, width], [0.0, 1.0]), drive],
+        friction: Vec::new(),
     };
     let mut sim = Simulation::new(setup).unwrap();
     // Probe columns: interior rows only (away from the plates' kernel truncation).
@@ -219,6 +220,7 @@ fn compress(h: f64, ratios: &[f64]) -> Compression {
         settings: settings(dx),
         body: Body::rectangle([0.0, 0.0], size, size, dx).particles(),
         walls: vec![plate([0.0, 0.0], [0.0, -1.0]), top],
+        friction: Vec::new(),
     };
     let mut sim = Simulation::new(setup).unwrap();
     // Steps to the time the top plate has travelled `travel`; returns the time integral
@@ -508,6 +510,7 @@ fn free_oscillation_with(s: SphSettings, steps: usize) -> (Vec<f64>, f64) {
         settings: s.clone(),
         body: Body::rectangle([0.0, 0.0], size, size, dx).particles(),
         walls: vec![],
+        friction: Vec::new(),
     };
     let mut sim = Simulation::new(setup).unwrap();
     let c = 0.5 * size;
@@ -752,6 +755,7 @@ fn issue13_elastic_energy_of_confined_compression() {
             settings: SphSettings { integrator, ..settings(dx) },
             body: Body::rectangle([0.0, 0.0], size, size, dx).particles(),
             walls,
+            friction: Vec::new(),
         };
         let mut sim = Simulation::new(setup).unwrap();
         let x0 = sim.positions().to_vec();

@@ -42,6 +42,9 @@ pub struct Setup {
     pub body: Particles,
     /// The rigid walls.
     pub walls: Vec<Wall>,
+    /// Coulomb friction coefficient of each wall ([`crate::coulomb_friction`]), or empty:
+    /// every wall frictionless.
+    pub friction: Vec<f64>,
 }
 
 /// Why a run stopped early.
@@ -59,6 +62,10 @@ pub struct Simulation {
     spacing: f64,
     walls: Vec<Wall>,
     contact: ContactLaw,
+    /// Coulomb coefficient per wall (empty: frictionless).
+    friction: Vec<f64>,
+    /// Whether any wall has friction (the account's friction term is kept).
+    frictional: bool,
     skin: f64,
     integrator: Integrator,
     reference: Vec<Vec2>,
@@ -108,11 +115,22 @@ pub struct Simulation {
 impl Simulation {
     /// Sets up the particles at rest, stress free, at the body's positions.
     pub fn new(setup: Setup) -> Result<Simulation, SphError> {
-        let Setup { material, settings, body, walls } = setup;
+        let Setup { material, settings, body, walls, friction } = setup;
         check_settings(&settings)?;
         if body.is_empty() {
             return Err(SphError::Settings("the body has no particles".into()));
         }
+        if !(friction.is_empty() || friction.len() == walls.len()) {
+            return Err(SphError::Settings(format!(
+                "{} friction coefficients for {} walls (one per wall, or none)",
+                friction.len(),
+                walls.len()
+            )));
+        }
+        if let Some(mu) = friction.iter().find(|mu| !(mu.is_finite() && **mu >= 0.0)) {
+            return Err(SphError::Settings(format!("friction coefficient {mu} must be finite and >= 0")));
+        }
+        let frictional = friction.iter().any(|&mu| mu != 0.0);
         let dx = settings.spacing_mm;
         let phys = settings::physics(&material, &settings);
         let kernel = phys.kernel;
@@ -136,6 +154,8 @@ impl Simulation {
             spacing: dx,
             walls,
             contact,
+            friction,
+            frictional,
             skin,
             integrator: settings.integrator,
             reference: x,
@@ -172,15 +192,17 @@ impl Simulation {
             timers: [0.0; 5],
         };
         sim.rebuild_neighbours().map_err(|f| SphError::Settings(f.reason))?;
+        // The friction of the first evaluation (at rest) over the first step's length.
+        let dt0 = sim.stable_dt();
         if sim.integrator == Integrator::Verlet {
-            sim.verlet_refresh().map_err(|f| SphError::Settings(f.reason))?;
+            sim.verlet_refresh(dt0).map_err(|f| SphError::Settings(f.reason))?;
             return Ok(sim);
         }
         // One evaluation of the initial state gives every particle its correction matrix.
         for k in &mut sim.k2 {
             k.minv = IDENTITY;
         }
-        sim.evaluate(false, 0.0).map_err(|f| SphError::Settings(f.reason))?;
+        sim.evaluate(false, 0.0, dt0).map_err(|f| SphError::Settings(f.reason))?;
         for (k2, k1) in sim.k2.iter_mut().zip(&sim.k1) {
             k2.minv = k1.minv;
         }
@@ -237,7 +259,7 @@ impl Simulation {
             self.external_work += f * ds;
         }
         // The energy account's work rates by the same trapezoid as the walls' work.
-        self.account.add_step(dt, &self.power1, &self.power2);
+        self.account.add_step(dt, &self.power1, &self.power2, self.frictional);
         if carry {
             // The rates at the step's end start the next step.
             std::mem::swap(&mut self.k1, &mut self.k2);
@@ -410,6 +432,11 @@ impl Simulation {
     /// the walls' work went.
     pub fn energy(&self) -> EnergyTerms {
         let (a, ph, st) = (&self.account, &self.phys, &self.now);
+        // The friction's dissipation is booked with the contact's (skipped when frictionless).
+        let mut contact_dissipated = a.contact - a.spring;
+        if self.frictional {
+            contact_dissipated += a.friction;
+        }
         EnergyTerms {
             input: self.kinetic0 + self.external_work,
             kinetic: self.kinetic,
@@ -418,9 +445,15 @@ impl Simulation {
             viscous: a.viscous,
             artificial_stress: a.artificial_stress,
             contact_stored: a.spring,
-            contact_dissipated: a.contact - a.spring,
+            contact_dissipated,
             stress_work: a.stress,
         }
+    }
+
+    /// Energy dissipated by the walls' Coulomb friction so far (part of the audit's
+    /// `contact_dissipated`), N mm/mm.
+    pub fn friction_dissipated(&self) -> f64 {
+        self.account.friction
     }
 
     /// Elastic energy of particle `a` (the audit's elastic term is their sum), N mm/mm.

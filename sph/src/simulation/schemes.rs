@@ -20,7 +20,7 @@ impl Simulation {
         // Stage 1 at (x, v, rho, S) and time t (kick–drift–kick: the last step's end).
         let kdk = self.integrator == Integrator::KickDriftKick;
         if !(kdk && self.k1_current) {
-            self.evaluate(false, self.t)?;
+            self.evaluate(false, self.t, dt)?;
         }
         let tp = Instant::now();
         integrator::predict(
@@ -34,7 +34,7 @@ impl Simulation {
         );
         self.timers[Stage::Integrate as usize] += tp.elapsed().as_secs_f64();
         // Stage 2 at the predicted state and time t + dt.
-        self.evaluate(true, self.t + dt)?;
+        self.evaluate(true, self.t + dt, dt)?;
         let tc = Instant::now();
         integrator::correct(
             self.integrator,
@@ -57,7 +57,7 @@ impl Simulation {
     /// the last step's end in `k1`; this step's end rates into `k2`.
     pub(super) fn verlet_step(&mut self, dt: f64) -> Result<(), Failure> {
         if !self.k1_current {
-            self.verlet_refresh()?;
+            self.verlet_refresh(dt)?;
         }
         let t0 = Instant::now();
         // Steps 1–2: v_{n+1/2} = v_n + dt/2 a_n; x_{n+1} = x_n + dt u_{n+1/2}.
@@ -88,6 +88,8 @@ impl Simulation {
         let touch = apply_contact(
             &self.walls,
             contact,
+            &self.friction,
+            dt,
             self.spacing,
             &now.x,
             &now.v,
@@ -97,7 +99,7 @@ impl Simulation {
             &mut self.wall_force2,
             &mut self.clearance,
         )?;
-        self.power2 = Powers::new(work, touch.power, touch.spring);
+        self.power2 = Powers::new(work, touch.power, touch.spring, touch.friction);
         let t5 = Instant::now();
         // Step 5: v_{n+1} = v_{n+1/2} + dt/2 a_{n+1}.
         verlet::kick(dt, &mut self.now.v, &self.k2);
@@ -111,8 +113,8 @@ impl Simulation {
 
     /// The Störmer–Verlet rates of the current state `(x_n, v_n, rho_n, S_n)` at time `t`
     /// into `k1` (passes A and B without a step: before the first step, or after the
-    /// velocities were set from outside).
-    pub(super) fn verlet_refresh(&mut self) -> Result<(), Failure> {
+    /// velocities were set from outside), the friction's over a step `dt`.
+    pub(super) fn verlet_refresh(&mut self, dt: f64) -> Result<(), Failure> {
         let t0 = Instant::now();
         verlet::gather(&self.now, &self.mass, &mut self.prep);
         verlet::kinematic_pass(&self.phys, &self.neighbours, &self.prep, &mut self.passes);
@@ -132,6 +134,8 @@ impl Simulation {
         let r = apply_contact(
             &self.walls,
             self.contact,
+            &self.friction,
+            dt,
             self.spacing,
             &now.x,
             &now.v,
@@ -143,14 +147,15 @@ impl Simulation {
         );
         self.timers[Stage::Assembly as usize] += t0.elapsed().as_secs_f64();
         let touch = r?;
-        self.power1 = Powers::new(work, touch.power, touch.spring);
+        self.power1 = Powers::new(work, touch.power, touch.spring, touch.friction);
         self.k1_current = true;
         Ok(())
     }
 
     /// Rates of the current (`predicted = false`) or predicted state at time `t`, with
-    /// wall contact, into `k1` or `k2` (and their work rates into `power1` or `power2`).
-    pub(super) fn evaluate(&mut self, predicted: bool, t: f64) -> Result<(), Failure> {
+    /// wall contact (its friction over a step `dt`), into `k1` or `k2` (and their work rates
+    /// into `power1` or `power2`).
+    pub(super) fn evaluate(&mut self, predicted: bool, t: f64, dt: f64) -> Result<(), Failure> {
         let t0 = Instant::now();
         let st = if predicted { &self.pred } else { &self.now };
         // The correction matrix of the latest evaluation (one stage old).
@@ -164,6 +169,8 @@ impl Simulation {
         let r = apply_contact(
             &self.walls,
             self.contact,
+            &self.friction,
+            dt,
             self.spacing,
             &st.x,
             &st.v,
@@ -179,7 +186,7 @@ impl Simulation {
         self.timers[Stage::Contact as usize] += (t3 - t2).as_secs_f64();
         let touch = r?;
         *(if predicted { &mut self.power2 } else { &mut self.power1 }) =
-            Powers::new(work, touch.power, touch.spring);
+            Powers::new(work, touch.power, touch.spring, touch.friction);
         Ok(())
     }
 }
