@@ -35,6 +35,12 @@
 //! the next evaluation, and the wall's own acceleration over the step is left out (a body
 //! stuck to a wall accelerating at `a_w` along it lags by the slip `dt a_w`).
 //!
+//! The energy audit books the body's work on the friction at the step's mean slip,
+//! `-f_t (w + w_end)/2` with the law's own end-of-step slip `w_end = w + dt (b + f_t/m)`:
+//! booked at `w`, a particle stopped within a step would be charged `m w²`, twice the
+//! kinetic energy it loses (measured: the coarse psi = 0 run at mu = 0.1 then missed the
+//! balance by 5.6 % of the piston work).
+//!
 //! The law is stateless (no slip history): checkpoints, restarts and the thread-count
 //! independence are those of the frictionless contact, and mu = 0 skips it entirely.
 
@@ -45,8 +51,9 @@ use ecap_scene::Vec2;
 pub(crate) struct Friction {
     /// Tangential force on the particle, N/mm.
     pub force: Vec2,
-    /// Rate of work of the particle on the friction, `-f_t w`, N mm/mm/s (>= 0 in slip,
-    /// 0 at stick).
+    /// Rate of work of the particle on the friction at the step's mean slip,
+    /// `-f_t (w + dt (b + f_t/m)/2)`, N mm/mm/s (the kinetic energy a stop takes, `m w²/2`,
+    /// over `dt`; in steady slip `mu F_n |w|`).
     pub power: f64,
     /// Whether the particle sticks (the trial force is within the bound).
     pub stick: bool,
@@ -72,7 +79,11 @@ pub(crate) fn coulomb(
     let trial = -m * (w + dt * b) / dt;
     let bound = mu * normal_force;
     let (f, stick) = if trial.abs() <= bound { (trial, true) } else { (bound.copysign(trial), false) };
-    Friction { force: [f * t[0], f * t[1]], power: -f * w, stick }
+    // Work at the mean slip of the step the force acts over (the law's own end-of-step slip
+    // `w + dt (b + f/m)`): at the slip before it, a stop within a step would book twice the
+    // kinetic energy it takes.
+    let mean_slip = w + 0.5 * dt * (b + f / m);
+    Friction { force: [f * t[0], f * t[1]], power: -f * mean_slip, stick }
 }
 
 #[cfg(test)]
@@ -91,7 +102,8 @@ mod tests {
         let f = coulomb(0.5, fn_, n, [t[0], t[1]], [0.0, 0.0], m, dt);
         assert!(f.stick);
         assert!((f.force[0] + 4.0 * t[0]).abs() < 1e-12 && (f.force[1] + 4.0 * t[1]).abs() < 1e-12);
-        assert!((f.power - 4.0).abs() < 1e-12);
+        // Stopped within the step: the work is at the mean slip 1/2, m w²/2 over dt.
+        assert!((f.power - 2.0).abs() < 1e-12);
         // Normal components of the slip and the acceleration play no part.
         let g = coulomb(0.5, fn_, n, [t[0] + 3.0 * n[0], t[1] + 3.0 * n[1]], [7.0 * n[0], 7.0 * n[1]], m, dt);
         assert!((g.force[0] - f.force[0]).abs() < 1e-12 && (g.force[1] - f.force[1]).abs() < 1e-12);
@@ -99,7 +111,8 @@ mod tests {
         let f = coulomb(0.5, fn_, n, [2.0 * t[0], 2.0 * t[1]], [4.0 * t[0], 4.0 * t[1]], m, dt);
         assert!(!f.stick);
         assert!((f.force[0] + 5.0 * t[0]).abs() < 1e-12 && (f.force[1] + 5.0 * t[1]).abs() < 1e-12);
-        assert!((f.power - 10.0).abs() < 1e-12);
+        // Net 4 - 5/2 along t: the slip grows from 2 to 2.75 over the step, mean 2.375.
+        assert!((f.power - 5.0 * 2.375).abs() < 1e-12);
         // A push against a slower slip: the end-of-step slip is reversed, the friction too.
         let f = coulomb(0.5, fn_, n, [0.1 * t[0], 0.1 * t[1]], [-40.0 * t[0], -40.0 * t[1]], m, dt);
         assert!(!f.stick && (f.force[0] * t[0] + f.force[1] * t[1] - 5.0).abs() < 1e-12);
