@@ -184,7 +184,7 @@ fn short_psi45(integrator: Integrator) -> ecap_scene::RunResult {
 /// set new values here (and say why), so it is also a regression pin of the solver.
 #[test]
 fn issue15_sph_frictionless_is_bitwise_the_code_before_friction() {
-    let golden = [
+    let golden: [(Integrator, [f64; 6]); 2] = [
         (
             Integrator::PredictorCorrector,
             [
@@ -213,7 +213,10 @@ fn issue15_sph_frictionless_is_bitwise_the_code_before_friction() {
         let f = &res.final_frame().unwrap().points;
         let sx = f.position.iter().fold(0.0, |s, p| s + p[0] + p[1]);
         let sv = f.velocity.iter().fold(0.0, |s, p| s + p[0] + p[1]);
-        let se = f.eps_p.iter().fold(0.0, |s, e| s + e);
+        let mut se = 0.0;
+        for e in &f.eps_p {
+            se += e;
+        }
         let h = res.history.last().unwrap();
         let got = [sx, sv, se, h.force_n_per_mm, h.external_work, h.energy.unwrap().contact_dissipated];
         let names =
