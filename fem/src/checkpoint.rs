@@ -67,6 +67,12 @@ pub(crate) struct SolverState {
     contact_force: Vec<[f64; 2]>,
     factorisations: u64,
     krylov_iterations: u64,
+    /// The friction's slip history (empty for a frictionless run; absent in older states).
+    #[serde(default)]
+    slip: Vec<f64>,
+    /// Accumulated frictional dissipation, N mm / mm.
+    #[serde(default)]
+    friction_work: f64,
 }
 
 impl SolverState {
@@ -86,6 +92,8 @@ impl SolverState {
             contact_force: solver.contact_force.clone(),
             factorisations: solver.factorisations,
             krylov_iterations: solver.krylov_iterations,
+            slip: solver.slip.clone(),
+            friction_work: solver.friction_work,
         }
     }
 
@@ -98,12 +106,14 @@ impl SolverState {
             && self.states.len() == solver.point_states().len()
             && self.stress.len() == solver.stress.len()
             && self.nodal_area.len() == solver.nodal_area.len()
-            && self.contact_force.len() == solver.contact_force.len();
+            && self.contact_force.len() == solver.contact_force.len()
+            && self.slip.len() == solver.slip.len();
         if !fits {
             return Err(FemError::Resume(format!(
-                "the state does not fit this mesh of {} dofs and {} elements",
+                "the state does not fit this mesh of {} dofs and {} elements ({} slip values)",
                 solver.u.len(),
-                solver.stress.len()
+                solver.stress.len(),
+                solver.slip.len()
             )));
         }
         solver.u = self.u;
@@ -119,6 +129,8 @@ impl SolverState {
         solver.contact_force = self.contact_force;
         solver.factorisations = self.factorisations;
         solver.krylov_iterations = self.krylov_iterations;
+        solver.slip = self.slip;
+        solver.friction_work = self.friction_work;
         Ok(())
     }
 }

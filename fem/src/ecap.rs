@@ -5,12 +5,13 @@
 use crate::FemError;
 use crate::checkpoint::{FemState, Pressing, SolverState};
 use crate::contact::{DieContact, Obstacle};
+use crate::coulomb_friction::Coulomb;
 use crate::mesh::Mesh;
 use crate::model::{Model, NewtonSettings, Solver};
 use ecap_scene::timers::{peak_memory_bytes, stage};
 use ecap_scene::{
-    Control, Cost, Directive, Discretisation, FemSettings, Frame, HistorySample, Method, Outcome, Points,
-    Progress, RunResult, Scene, Status, Surfaces, Uncontrolled,
+    Control, Cost, Directive, Discretisation, EnergyTerms, FemSettings, Frame, HistorySample, Method,
+    Outcome, Points, Progress, RunResult, Scene, Status, Surfaces, Uncontrolled,
 };
 use std::time::Instant;
 
@@ -107,6 +108,14 @@ pub fn run_controlled(
         vertices: Vec::new(),
     };
     let mut solver = Solver::new(model)?;
+    // Coulomb friction at the die walls (issue #15), only when the scene has it: a
+    // frictionless scene runs the frictionless code. The tangential penalty is the normal
+    // one, so the elastic slip at the cone is mu times the normal penetration (bounded by
+    // `max_penetration_ratio`).
+    if scene.die_friction > 0.0 {
+        let stiffness = solver.model().penalty;
+        solver.set_friction(0, Coulomb { mu: scene.die_friction, stiffness })?;
+    }
     let ctl = NewtonSettings {
         tolerance: settings.newton_tolerance,
         // Inexact (GMRES) Newton steps: twice the case's budget of exact ones, since a loose
@@ -195,6 +204,10 @@ pub fn run_controlled(
                     external_work: prev.external_work + 0.5 * (prev.force_n_per_mm + force) * ds,
                     energy: None,
                 });
+                if solver.has_friction() {
+                    let last = p.history.last_mut().expect("just pushed");
+                    last.energy = Some(energy_terms(&solver, last.external_work));
+                }
                 let motion = scene.piston_motion();
                 p.last_dt = (motion.time_at(target) - motion.time_at(p.s)).max(f64::MIN_POSITIVE);
                 p.s = target;
@@ -292,6 +305,20 @@ pub fn run_controlled(
         history: p.history,
         cost,
     })))
+}
+
+/// The energy account of a run with friction (issue #15): the piston work against the
+/// plastic work, the elastic energy, the frictional dissipation and the contact springs'
+/// energy (the quasi-static FEM has no kinetic energy or viscosity).
+fn energy_terms(solver: &Solver, input: f64) -> EnergyTerms {
+    EnergyTerms {
+        input,
+        elastic: solver.elastic_energy(),
+        plastic: solver.plastic_work,
+        contact_stored: solver.contact_energy(),
+        contact_dissipated: solver.friction_work,
+        ..EnergyTerms::default()
+    }
 }
 
 /// The converged state as a frame: nodes with extrapolated plastic strain and stress.

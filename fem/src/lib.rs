@@ -3,6 +3,7 @@
 //! - [`exponential_map`]: finite-strain J2 (log strain, exponential map) and its tangent;
 //! - [`q4_fbar`]: the F-bar (or plain) 4-node quadrilateral;
 //! - [`contact`]: penalty contact against signed-distance obstacles (the die, flat walls);
+//! - [`coulomb_friction`]: penalty-regularised Coulomb friction at those contacts (return mapping);
 //! - [`model`]: a general problem (mesh, prescribed dofs, obstacles) and its Newton solver;
 //! - [`ecap`]: the ECAP run producing the common [`RunResult`].
 
@@ -11,6 +12,7 @@
 
 pub mod checkpoint;
 pub mod contact;
+pub mod coulomb_friction;
 pub mod ecap;
 pub mod exponential_map;
 pub mod gmres;
@@ -21,6 +23,7 @@ pub mod q4_fbar;
 
 pub use checkpoint::FemState;
 pub use contact::{DieContact, FlatWall, Obstacle};
+pub use coulomb_friction::Coulomb;
 pub use mesh::Mesh;
 pub use model::{IncrementError, IncrementReport, Model, NewtonSettings, Solver, Worst};
 

@@ -8,6 +8,7 @@
 //! converged state untouched, so the caller can cut back.
 
 use crate::contact::{Obstacle, penalty, vertex_edge_penalty};
+use crate::coulomb_friction::{Coulomb, friction};
 use crate::exponential_map::{Constants, PointState};
 use crate::linear::LinearSystem;
 use crate::mesh::Mesh;
@@ -28,7 +29,7 @@ pub struct Model {
     pub element: Element,
     /// Dofs `2 node + dir` with prescribed displacement.
     pub constrained: Vec<usize>,
-    /// Rigid obstacles for frictionless penalty contact.
+    /// Rigid obstacles for penalty contact (frictionless unless `Solver::set_friction`).
     pub obstacles: Vec<Box<dyn Obstacle>>,
     /// Penalty stiffness, N/mm per mm of penetration (per unit thickness).
     pub penalty: f64,
@@ -142,6 +143,10 @@ pub struct IncrementReport {
     pub plastic_work: f64,
     /// Nodes in contact.
     pub active_contacts: usize,
+    /// Frictional dissipation of the increment, N mm / mm (0 without friction).
+    pub friction_work: f64,
+    /// Contact nodes slipping on the cone (0 without friction).
+    pub slipping: usize,
 }
 
 struct Evaluation {
@@ -151,6 +156,12 @@ struct Evaluation {
     max_penetration: f64,
     active: usize,
     contact: Vec<[f64; 2]>,
+    /// Tangential forces at this iterate `[node * obstacles + obstacle]`, empty without friction.
+    slip: Vec<f64>,
+    /// Frictional dissipation of the increment at this iterate, N mm / mm.
+    dissipation: f64,
+    /// Contact nodes on the slip cone.
+    slipping: usize,
 }
 
 /// The solver: owns the model, the converged state and the linear system.
@@ -191,6 +202,13 @@ pub struct Solver {
     pub factorisations: u64,
     /// GMRES iterations so far.
     pub krylov_iterations: u64,
+    /// Coulomb friction of each obstacle (`None`: frictionless, no friction term at all).
+    friction: Vec<Option<Coulomb>>,
+    /// Converged tangential force of each node at each obstacle `[node * obstacles +
+    /// obstacle]` (the slip history: elastic slip times `k_t`), N/mm; empty while frictionless.
+    pub slip: Vec<f64>,
+    /// Accumulated frictional dissipation, N mm / mm.
+    pub friction_work: f64,
 }
 
 fn norm(v: impl Iterator<Item = f64>) -> f64 {
@@ -315,6 +333,9 @@ impl Solver {
             contact_force: vec![[0.0; 2]; model.obstacles.len()],
             factorisations: 0,
             krylov_iterations: 0,
+            friction: vec![None; model.obstacles.len()],
+            slip: Vec::new(),
+            friction_work: 0.0,
             model,
         })
     }
@@ -327,6 +348,73 @@ impl Solver {
     /// Replaces the converged quadrature-point states (a checkpoint's restore).
     pub(crate) fn restore_point_states(&mut self, states: Vec<[PointState; 4]>) {
         self.states = states;
+    }
+
+    /// Puts Coulomb friction `law` on obstacle `obstacle` (mu and `k_t` positive: a
+    /// frictionless obstacle is left without a law, so it runs the frictionless code).
+    pub fn set_friction(&mut self, obstacle: usize, law: Coulomb) -> Result<(), crate::FemError> {
+        if obstacle >= self.friction.len() {
+            return Err(crate::FemError::Settings(format!("friction on missing obstacle {obstacle}")));
+        }
+        let ok = |v: f64| v > 0.0 && v.is_finite();
+        if !(ok(law.mu) && ok(law.stiffness)) {
+            return Err(crate::FemError::Settings(format!(
+                "friction mu = {} and stiffness = {} must be positive",
+                law.mu, law.stiffness
+            )));
+        }
+        self.friction[obstacle] = Some(law);
+        if self.slip.is_empty() {
+            self.slip = vec![0.0; self.model.mesh.nodes.len() * self.friction.len()];
+        }
+        Ok(())
+    }
+
+    /// Whether any obstacle has friction.
+    pub fn has_friction(&self) -> bool {
+        self.friction.iter().any(Option::is_some)
+    }
+
+    /// Elastic energy stored in the body now, `sum (p^2 / 2K + s:s / 4G) A` over the
+    /// quadrature points (a quarter of the element's current area each), N mm / mm.
+    pub fn elastic_energy(&self) -> f64 {
+        let (k, g) = (self.model.material.bulk_modulus(), self.model.material.shear_modulus());
+        let x = self.positions();
+        let mut total = 0.0;
+        for (e, c) in self.model.mesh.cells.iter().enumerate() {
+            let p = c.map(|n| x[n]);
+            let mut area = 0.0;
+            for a in 0..4 {
+                let (u, v) = (p[a], p[(a + 1) % 4]);
+                area += 0.5 * (u[0] * v[1] - v[0] * u[1]);
+            }
+            for s in &self.stress[e] {
+                let m = (s[0] + s[1] + s[2]) / 3.0;
+                let d = [s[0] - m, s[1] - m, s[2] - m];
+                let ss = d[0] * d[0] + d[1] * d[1] + d[2] * d[2] + 2.0 * s[3] * s[3];
+                total += 0.25 * area * (m * m / (2.0 * k) + ss / (4.0 * g));
+            }
+        }
+        total
+    }
+
+    /// Energy stored in the contact penalty springs now: normal `k (g + delta)^2 / 2` and,
+    /// with friction, tangential `t^2 / 2 k_t`, N mm / mm.
+    pub fn contact_energy(&self) -> f64 {
+        let (k, tol) = (self.model.penalty, self.model.gap_tolerance);
+        let no = self.model.obstacles.len();
+        let mut total = 0.0;
+        for (n, x) in self.positions().into_iter().enumerate() {
+            for (o, ob) in self.model.obstacles.iter().enumerate() {
+                if let Some((d, _, _)) = penalty(ob.as_ref(), x, k, tol) {
+                    total += 0.5 * k * (d + tol).powi(2);
+                }
+                if let (Some(law), Some(t)) = (self.friction[o], self.slip.get(n * no + o)) {
+                    total += 0.5 * t * t / law.stiffness;
+                }
+            }
+        }
+        total
     }
 
     /// The model.
@@ -412,6 +500,9 @@ impl Solver {
         let mut max_penetration = 0.0f64;
         let mut active = 0;
         let mut contact = vec![[0.0; 2]; self.model.obstacles.len()];
+        let no = self.model.obstacles.len();
+        let mut slip = if self.slip.is_empty() { Vec::new() } else { vec![0.0; self.slip.len()] };
+        let (mut dissipation, mut slipping) = (0.0, 0);
         for &(d, f) in &self.model.loads {
             residual[d] -= self.load_factor * f;
         }
@@ -431,6 +522,29 @@ impl Solver {
                         for (k, &p) in self.node_pos[n].iter().enumerate() {
                             if p != NONE {
                                 vals[p] += t[k / 2][k % 2];
+                            }
+                        }
+                    }
+                    // Coulomb friction (coulomb_friction): only on an obstacle with a law, so
+                    // a frictionless run adds nothing and keeps its summation order.
+                    let Some(law) = self.friction[o] else { continue };
+                    let x_n = [mesh.nodes[n][0] + self.u[2 * n], mesh.nodes[n][1] + self.u[2 * n + 1]];
+                    let (k, tol) = (self.model.penalty, self.model.gap_tolerance);
+                    let Some(fr) = friction(ob.as_ref(), law, x, x_n, self.slip[n * no + o], k, tol) else {
+                        continue;
+                    };
+                    slip[n * no + o] = fr.traction;
+                    dissipation += fr.dissipation;
+                    slipping += usize::from(!fr.stick);
+                    contact[o][0] -= fr.force[0];
+                    contact[o][1] -= fr.force[1];
+                    residual[2 * n] += fr.force[0];
+                    residual[2 * n + 1] += fr.force[1];
+                    if tangent {
+                        let vals = self.linear.values_mut();
+                        for (k, &p) in self.node_pos[n].iter().enumerate() {
+                            if p != NONE {
+                                vals[p] += fr.tangent[k / 2][k % 2];
                             }
                         }
                     }
@@ -462,7 +576,17 @@ impl Solver {
             }
         }
         self.timers.add(stage::CONTACT, t1.elapsed().as_secs_f64());
-        Ok(Evaluation { residual, internal_norm, outs: elems, max_penetration, active, contact })
+        Ok(Evaluation {
+            residual,
+            internal_norm,
+            outs: elems,
+            max_penetration,
+            active,
+            contact,
+            slip,
+            dissipation,
+            slipping,
+        })
     }
 
     /// Assembles the tangent at the converged state (for benchmarks), returning the
@@ -719,12 +843,18 @@ impl Solver {
         self.nodal_area = area;
         self.contact_force = ev.contact.clone();
         self.plastic_work += work;
+        if !ev.slip.is_empty() {
+            self.slip = ev.slip;
+            self.friction_work += ev.dissipation;
+        }
         IncrementReport {
             iterations,
             residuals,
             max_penetration: ev.max_penetration,
             plastic_work: work,
             active_contacts: ev.active,
+            friction_work: ev.dissipation,
+            slipping: ev.slipping,
         }
     }
 

@@ -1,0 +1,185 @@
+//! Penalty-regularised Coulomb friction of a node against a rigid obstacle (issue #15):
+//! the return mapping onto the slip cone and its consistent, unsymmetric tangent.
+//!
+//! In the plane the tangent of an obstacle is a line, so the tangential traction is a
+//! scalar `t` along `tau = (-n_y, n_x)`, the normal `n` (into the obstacle, [`crate::contact`])
+//! turned by +90°. With the converged position `x_n` and tangential force `t_n` of the node
+//! at the start of the increment (its history: the elastic slip is `t_n / k_t`), the
+//! backward-Euler return mapping of Wriggers, *Computational Contact Mechanics* (2nd ed.,
+//! 2006), §5.2.2 and Laursen, *Computational Contact and Impact Mechanics* (2002), §5.3 is
+//!
+//! - trial (stick): `t_tr = t_n + k_t tau . (x - x_n)`;
+//! - slip function `phi = |t_tr| - mu f_N`, normal force `f_N = k (g + delta)` (the penalty's);
+//! - stick, `phi <= 0`: `t = t_tr`; slip, `phi > 0`: `t = mu f_N sign(t_tr)`;
+//! - dissipation in the increment `D = t (t_tr - t) / k_t >= 0` (zero in stick), the slip
+//!   `(t_tr - t) / k_t` times the traction.
+//!
+//! The node's residual gets `t tau` (the obstacle pushes `-t tau` on it, against the slip)
+//! and the tangent `K = tau (x) dt/dx + t dtau/dx` with `dtau/dx = R dn/dx` (`R` the +90°
+//! turn) and
+//! - stick: `dt/dx = k_t (tau + (dtau/dx)^T (x - x_n))` (symmetric up to the curvature term);
+//! - slip: `dt/dx = mu k sign(t_tr) n`, so `K = mu k sign(t_tr) tau (x) n + t dtau/dx`:
+//!   unsymmetric, which the GMRES solve on the symmetric part's `LDLᵀ` takes as it takes F-bar.
+//!
+//! `dn/dx` is the obstacle's normal gradient, taken where the penalty takes it (beyond
+//! `delta` into the obstacle; zero before, as in the normal law) so the pair is one law.
+
+use crate::contact::Obstacle;
+use ecap_scene::Vec2;
+
+/// The friction law of one obstacle: Coulomb coefficient and tangential penalty.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Coulomb {
+    /// Coulomb coefficient mu (> 0; a frictionless obstacle has no law at all).
+    pub mu: f64,
+    /// Tangential penalty `k_t`, N/mm per mm of elastic slip (per unit thickness).
+    pub stiffness: f64,
+}
+
+/// One node's friction at an iterate: the tangential force, its residual contribution and
+/// tangent, whether it sticks, and the dissipation of the increment so far.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FrictionOut {
+    /// Tangential force `t` along `tau` (the new history value when the increment converges).
+    pub traction: f64,
+    /// Force to add to the node's residual, `t tau`.
+    pub force: [f64; 2],
+    /// Its derivative with respect to the node's position, `d force_i / d x_j`.
+    pub tangent: [[f64; 2]; 2],
+    /// True inside the slip cone (no slip beyond the penalty's elastic slip).
+    pub stick: bool,
+    /// Frictional dissipation of the increment, `t (t_tr - t) / k_t`, N mm / mm.
+    pub dissipation: f64,
+}
+
+/// The return mapping (module header) of a node at `x` in contact with `obstacle` (normal
+/// penalty `k`, onset `gap_tol`), from its converged position `x_n` and tangential force
+/// `t_n`. `None` when the node is clear of the obstacle (its history then ends).
+pub fn friction(
+    obstacle: &dyn Obstacle,
+    law: Coulomb,
+    x: Vec2,
+    x_n: Vec2,
+    t_n: f64,
+    k: f64,
+    gap_tol: f64,
+) -> Option<FrictionOut> {
+    let q = obstacle.query(x);
+    if q.distance.is_nan() || q.distance <= -gap_tol {
+        return None;
+    }
+    let (d, n) = (q.distance, q.normal);
+    let tau = [-n[1], n[0]];
+    let dx = [x[0] - x_n[0], x[1] - x_n[1]];
+    let kt = law.stiffness;
+    let t_tr = t_n + kt * (tau[0] * dx[0] + tau[1] * dx[1]);
+    let f_n = k * (d + gap_tol);
+    let limit = law.mu * f_n;
+    // dtau/dx = R dn/dx: dtau_0 = -dn_1, dtau_1 = dn_0.
+    let dtau = if d > gap_tol {
+        let dn = obstacle.normal_gradient(x, 1e-4 * d.max(gap_tol));
+        [[-dn[1][0], -dn[1][1]], [dn[0][0], dn[0][1]]]
+    } else {
+        [[0.0; 2]; 2]
+    };
+    let stick = t_tr.abs() <= limit;
+    let (t, dt) = if stick {
+        // dt/dx_j = k_t (tau_j + sum_i dtau_i/dx_j dx_i).
+        let dt = [
+            kt * (tau[0] + dtau[0][0] * dx[0] + dtau[1][0] * dx[1]),
+            kt * (tau[1] + dtau[0][1] * dx[0] + dtau[1][1] * dx[1]),
+        ];
+        (t_tr, dt)
+    } else {
+        let s = t_tr.signum();
+        (limit * s, [law.mu * k * s * n[0], law.mu * k * s * n[1]])
+    };
+    let mut tangent = [[0.0; 2]; 2];
+    for i in 0..2 {
+        for j in 0..2 {
+            tangent[i][j] = tau[i] * dt[j] + t * dtau[i][j];
+        }
+    }
+    Some(FrictionOut {
+        traction: t,
+        force: [t * tau[0], t * tau[1]],
+        tangent,
+        stick,
+        dissipation: t * (t_tr - t) / kt,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::contact::FlatWall;
+    use ecap_scene::WallQuery;
+
+    /// A rigid disk (the material outside it), for a curved wall's normal gradient.
+    struct Disk {
+        centre: Vec2,
+        radius: f64,
+    }
+
+    impl Obstacle for Disk {
+        fn query(&self, p: Vec2) -> WallQuery {
+            let r = [self.centre[0] - p[0], self.centre[1] - p[1]];
+            let l = r[0].hypot(r[1]);
+            let n = [r[0] / l, r[1] / l];
+            let d = self.radius - l;
+            WallQuery { distance: d, closest: [p[0] + d * n[0], p[1] + d * n[1]], normal: n }
+        }
+    }
+
+    /// The tangent is the derivative of the force (central differences) in stick and in
+    /// slip, on a flat wall and on a curved one, and the slip force sits on the cone.
+    #[test]
+    fn friction_tangent_matches_finite_differences_in_stick_and_slip() {
+        let (k, gap_tol) = (1e6, 1e-6);
+        let law = Coulomb { mu: 0.3, stiffness: 1e6 };
+        let flat = FlatWall::new([0.0, 0.0], [0.3, -1.0]);
+        let disk = Disk { centre: [0.0, -10.0], radius: 10.0 };
+        let cases: [(&dyn Obstacle, Vec2, Vec2, f64, bool); 6] = [
+            // (obstacle, x, x_n, t_n, expect stick)
+            (&flat, [0.1, 0.029], [0.1, 0.029], 0.0, true),
+            (&flat, [0.1002, 0.029], [0.1, 0.029], 20.0, true),
+            (&flat, [0.13, 0.035], [0.1, 0.031], -50.0, false),
+            (&flat, [0.07, 0.02], [0.1, 0.031], 50.0, false),
+            (&disk, [0.5, -0.03], [0.5001, -0.0301], 10.0, true),
+            (&disk, [0.5, -0.03], [0.45, -0.032], 0.0, false),
+        ];
+        for (c, (ob, x, x_n, t_n, stick)) in cases.into_iter().enumerate() {
+            let out = friction(ob, law, x, x_n, t_n, k, gap_tol).expect("in contact");
+            assert_eq!(out.stick, stick, "case {c}: {out:?}");
+            let f_n = k * (ob.query(x).distance + gap_tol);
+            if stick {
+                assert!(out.traction.abs() <= law.mu * f_n && out.dissipation == 0.0, "case {c}: {out:?}");
+            } else {
+                assert!((out.traction.abs() - law.mu * f_n).abs() < 1e-9 * f_n, "case {c}: {out:?}");
+                assert!(out.dissipation > 0.0, "case {c}: {out:?}");
+            }
+            let h = 1e-8;
+            let scale = k.max(out.tangent.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs())));
+            for j in 0..2 {
+                let (mut xp, mut xm) = (x, x);
+                xp[j] += h;
+                xm[j] -= h;
+                let fp = friction(ob, law, xp, x_n, t_n, k, gap_tol).unwrap();
+                let fm = friction(ob, law, xm, x_n, t_n, k, gap_tol).unwrap();
+                assert_eq!((fp.stick, fm.stick), (stick, stick), "case {c}: the step crossed the cone");
+                for i in 0..2 {
+                    let fd = (fp.force[i] - fm.force[i]) / (2.0 * h);
+                    let an = out.tangent[i][j];
+                    assert!((fd - an).abs() < 1e-5 * scale, "case {c}: K[{i}][{j}] {an:.6e} vs FD {fd:.6e}");
+                }
+            }
+            // Slip: the unsymmetric part mu k tau (x) n is there.
+            if !stick {
+                let asym = (out.tangent[0][1] - out.tangent[1][0]).abs();
+                assert!(asym > 1e-3 * law.mu * k, "case {c}: slip tangent symmetric {:?}", out.tangent);
+            }
+        }
+        // Clear of the obstacle: no friction (the history ends).
+        assert!(friction(&flat, law, [0.0, 0.1], [0.0, 0.1], 5.0, k, gap_tol).is_none());
+    }
+}
