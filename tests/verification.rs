@@ -3,6 +3,7 @@ mod verification {
     mod checkpoint;
     mod compare;
     mod fem;
+    mod friction_fem;
     mod reproduce;
     mod rings;
     mod sph;

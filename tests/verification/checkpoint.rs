@@ -127,7 +127,24 @@ fn sph_resumes_bitwise(integrator: ecap_scene::Integrator) {
 
 #[test]
 fn issue14_fem_stopped_through_the_hook_resumes_at_its_increment_bitwise() {
-    let case = short_case(1.5);
+    fem_resumes_bitwise(short_case(1.5));
+}
+
+/// Issue 15: with die friction the slip history is part of the checkpoint, so a resumed
+/// run with friction is bitwise the uninterrupted one too.
+#[test]
+fn issue15_fem_with_friction_resumes_bitwise() {
+    let mut case = short_case(1.5);
+    case.file.contact.die_friction = 0.1;
+    case.scene = ecap_scene::validate::validate(&case.file, "checkpoint-test").unwrap();
+    let r = fem_resumes_bitwise(case);
+    let e = r.history.last().unwrap().energy.expect("a run with friction keeps its energy account");
+    assert!(e.contact_dissipated > 0.0, "the walls dissipated nothing: {e:?}");
+}
+
+/// Stops the FEM run of `case` at half its increments, resumes it from the handed-over
+/// state and compares bitwise; returns the uninterrupted run.
+fn fem_resumes_bitwise(case: Case) -> RunResult {
     let mut s = case.file.fem.clone();
     s.element_mm = 1.5;
     let name = &case.file.name;
@@ -146,7 +163,11 @@ fn issue14_fem_stopped_through_the_hook_resumes_at_its_increment_bitwise() {
         ecap_fem::run_controlled(&case.scene, &s, name, &Quiet, &Uncontrolled, Some(state)).unwrap(),
     );
     assert_eq!((resumed.cost.steps, resumed.cost.iterations), (increments, whole.cost.iterations));
-    assert!(timeless(resumed) == timeless(whole), "the resumed FEM run is not bitwise the uninterrupted one");
+    assert!(
+        timeless(resumed) == timeless(whole.clone()),
+        "the resumed FEM run is not bitwise the uninterrupted one"
+    );
+    whole
 }
 
 #[test]
