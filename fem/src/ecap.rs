@@ -50,6 +50,14 @@ fn validate(settings: &FemSettings, scene: &Scene) -> Result<(), FemError> {
             return Err(FemError::Settings(format!("{name} = {v} must be positive")));
         }
     }
+    // Issue 15: friction at the piston face (its prescribed dofs) is not built in the FEM yet;
+    // a case asking for it is refused rather than run frictionless.
+    if scene.piston_friction > 0.0 {
+        return Err(FemError::Settings(format!(
+            "contact.piston_friction = {} is not supported by the FEM (die_friction is)",
+            scene.piston_friction
+        )));
+    }
     if settings.max_newton_iterations == 0 {
         return Err(FemError::Settings("max_newton_iterations must be at least 1".into()));
     }

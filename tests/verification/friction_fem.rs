@@ -300,3 +300,15 @@ fn issue15_fem_frictionless_is_bitwise_unchanged() {
         assert_eq!(digest(&r), expect, "{name}: the frictionless result changed bitwise");
     }
 }
+
+/// The FEM has no piston friction yet: a case asking for it is refused with the field's
+/// name, not run frictionless.
+#[test]
+fn issue15_fem_refuses_piston_friction() {
+    let mut case = resolve_case("fagan2012-psi45").unwrap();
+    case.file.contact.piston_friction = 0.1;
+    case.scene = ecap_scene::validate::validate(&case.file, "piston-friction").unwrap();
+    let settings = case.fem_settings(ResolutionName::Coarse);
+    let err = ecap_fem::run(&case.scene, &settings, "piston-friction", &Quiet).unwrap_err();
+    assert!(err.to_string().contains("piston_friction"), "{err}");
+}
