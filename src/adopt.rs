@@ -21,7 +21,8 @@ pub struct Adoption {
     pub from: String,
     /// The runs re-computed and found identical: (case, resolution mm, wall s of the re-run).
     pub verified: Vec<(String, f64, f64)>,
-    /// The entries stored under this binary's keys: (case, resolution mm, their wall s).
+    /// The entries stored under this binary's keys, the verified ones included: (case,
+    /// resolution mm, their wall s).
     pub adopted: Vec<(String, f64, f64)>,
     /// Entries of the revision left alone, with the reason: (case, resolution mm, reason).
     pub skipped: Vec<(String, f64, String)>,
@@ -128,7 +129,6 @@ pub fn adopt(dir: &Path, method: Method, from: &str, verify_under_s: f64, quiet:
         );
     }
     cheap.sort_by(|a, b| a.entry.result.cost.wall_s.total_cmp(&b.entry.result.cost.wall_s));
-    let mut reruns = Vec::new();
     for c in &cheap {
         let r = &c.entry.result;
         let opts = RunOptions { resolution_mm: r.resolution_mm, quiet, fresh: true, cache_dir: None };
@@ -141,16 +141,11 @@ pub fn adopt(dir: &Path, method: Method, from: &str, verify_under_s: f64, quiet:
             );
         }
         out.verified.push((r.case.clone(), r.resolution_mm, again.cost.wall_s));
-        reruns.push((c.key.clone(), again));
     }
-    for (c, (key, again)) in cheap.iter().zip(&reruns) {
-        cache::store(dir, key, &c.case, again)?;
-    }
+    // The earlier runs themselves are stored, the verified ones too: their wall times and
+    // memory were measured alone, the re-runs' inside this process.
     for c in &candidates {
         let r = &c.entry.result;
-        if reruns.iter().any(|(k, _)| *k == c.key) {
-            continue;
-        }
         if matches!(cache::load(dir, &c.key), cache::Lookup::Hit(_)) {
             out.skipped.push((r.case.clone(), r.resolution_mm, "this binary's entry exists".into()));
             continue;

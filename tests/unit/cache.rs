@@ -175,7 +175,13 @@ fn adopted_runs_are_reproduced_bit_for_bit_first() {
     store_as(good.path(), old, &case, &cheap);
     store_as(good.path(), old, &case, &dear);
     let a = ecap_bench::adopt::adopt(good.path(), Method::Fem, "0ld", 60.0, true).unwrap();
-    assert_eq!((a.verified.len(), a.adopted.len()), (1, 1), "{a:?}");
+    assert_eq!((a.verified.len(), a.adopted.len()), (1, 2), "{a:?}");
+    match cache::load(good.path(), &current_key(2.0)) {
+        Lookup::Hit(r) => {
+            assert_eq!(*r, cheap, "the verified entry is the earlier run, its timings included")
+        }
+        _ => panic!("the verified entry is adopted under this binary's key"),
+    }
     match cache::load(good.path(), &current_key(3.0)) {
         Lookup::Hit(r) => assert_eq!(*r, dear, "the adopted entry is the earlier run"),
         _ => panic!("the expensive entry is adopted under this binary's key"),
@@ -183,7 +189,7 @@ fn adopted_runs_are_reproduced_bit_for_bit_first() {
     let listed = cache::list(good.path()).unwrap();
     let adopted: Vec<_> =
         listed.iter().filter_map(|l| l.entry.as_ref().ok()).filter(|e| e.adopted_from.is_some()).collect();
-    assert_eq!(adopted.len(), 1);
-    assert_eq!(adopted[0].adopted_from.as_deref(), Some(old));
+    assert_eq!(adopted.len(), 2);
+    assert!(adopted.iter().all(|e| e.adopted_from.as_deref() == Some(old)));
     assert!(listed.iter().filter(|l| l.entry.as_ref().is_ok_and(|e| e.revision != old)).all(|l| l.current()));
 }
