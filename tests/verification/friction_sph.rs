@@ -226,3 +226,73 @@ fn issue15_sph_frictionless_is_bitwise_the_code_before_friction() {
         }
     }
 }
+
+/// The paper's copper, perfectly plastic (sigma_y0 = 400 MPa).
+fn plastic_copper() -> Material {
+    Material { yield_stress: 400.0, ..elastic_copper() }
+}
+
+/// Mean platen pressure over 2k (k = sigma_y0/sqrt3) of a `w` x `h` strip (dx 0.1 mm)
+/// pressed between two flat platens with Coulomb coefficient `mu`, the top one moving at
+/// 5 m/s (ramped over 0.01 mm; quasi-static as the frictionless compression test), at 4 %
+/// reduction: the top platen's force from its work over the last 0.01 mm of travel, over
+/// the current width (area over gap). Returns (p/2k, current w/h).
+fn rough_platens_sph(mu: f64, w: f64, h: f64) -> (f64, f64) {
+    let (dx, speed, reduction, window) = (0.1, 5000.0, 0.04, 0.01);
+    let motion = Motion { speed, ramp_time: 2.0 * 0.01 / speed };
+    let top = Wall::Plate { point: [0.0, h], normal: [0.0, 1.0], motion };
+    let bottom = Wall::Plate { point: [0.0, 0.0], normal: [0.0, -1.0], motion: Motion::FIXED };
+    let setup = Setup {
+        material: plastic_copper(),
+        settings: SphSettings { spacing_mm: dx, ..SphSettings::default() },
+        body: Body::rectangle([-0.5 * w, 0.0], w, h, dx).particles(),
+        walls: vec![bottom, top],
+        friction: vec![mu, mu],
+    };
+    let mut sim = Simulation::new(setup).unwrap();
+    let advance = |sim: &mut Simulation, travel: f64| {
+        let t = motion.time_at(travel);
+        while sim.time() < t * (1.0 - 1e-12) {
+            let t0 = sim.time();
+            sim.step(t - t0).unwrap();
+        }
+    };
+    let travel = reduction * h;
+    advance(&mut sim, travel - window);
+    let w0 = sim.wall_work(1);
+    advance(&mut sim, travel);
+    let force = (sim.wall_work(1) - w0) / window;
+    let gap = h - travel;
+    let width = (0..sim.len()).map(|a| sim.volume(a)).sum::<f64>() / gap;
+    let two_k = 2.0 * 400.0 / 3f64.sqrt();
+    (force / width / two_k, width / gap)
+}
+
+/// Issue 15: plane-strain compression of a strip between rough platens against the slab
+/// method (Hosford & Caddell, *Metal Forming*, the slab analysis of plane-strain
+/// compression with Coulomb friction): `p_mean / 2k = (exp(x) - 1) / x`, `x = mu w / h`,
+/// at w/h = 4 and mu = 0.05 and 0.1, where the whole face slides (mu p < k everywhere) and
+/// the slab method neglects only the redundant shear and the stress variation through the
+/// height, a few per cent at w/h of 2 to 10 (the FEM's test of the same strip is within
+/// 0.5 %). The tolerance is SPH's own on this thin strip (20 particles high): frictionless
+/// it reads 2k + 3.5 % at 4 % reduction (+4.5 % at dx 0.05, +9.7 % at 8 %), so both are
+/// held to 5 %; measured with friction: -0.4 % (mu 0.05) and -3.1 % (mu 0.1) of the slab
+/// value, whose friction term is +12 % and +25 %.
+#[test]
+fn issue15_sph_rough_platens_match_the_slab_method() {
+    let (w, h) = (8.0, 2.0);
+    let (p0, _) = rough_platens_sph(0.0, w, h);
+    eprintln!("frictionless platens: p/2k {p0:.4}");
+    assert!((p0 - 1.0).abs() < 0.05, "frictionless p/2k {p0:.4}");
+    for mu in [0.05, 0.1] {
+        let (p, ratio) = rough_platens_sph(mu, w, h);
+        let x = mu * ratio;
+        let slab = x.exp_m1() / x;
+        eprintln!(
+            "mu {mu}: p/2k {p:.4}, slab {slab:.4} at w/h {ratio:.3} ({:+.2} %)",
+            100.0 * (p / slab - 1.0)
+        );
+        assert!(p > p0, "mu {mu}: friction should raise the pressure ({p:.4} vs {p0:.4})");
+        assert!((p / slab - 1.0).abs() < 0.05, "mu {mu}: p/2k {p:.4} vs slab {slab:.4}");
+    }
+}
