@@ -1,7 +1,8 @@
 //! The parameter sweep's figure: one metric against the parameter's value, both methods,
 //! with an optional reference level (the frictionless force bound) and failed runs marked.
 
-use ecap_compare::figures::{FEM_COLOUR, FONT, Figure, SPH_COLOUR, e2s};
+use crate::studies::sweep::figures::{colour, draw_method_series};
+use ecap_compare::figures::{FONT, Figure, e2s};
 use ecap_scene::Method;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -26,13 +27,6 @@ pub struct MetricChart {
 
 /// Share of the data's span added above it for the legend.
 const LEGEND_ROOM: f64 = 0.5;
-
-fn colour(m: Method) -> RGBColor {
-    match m {
-        Method::Sph => SPH_COLOUR,
-        Method::Fem => FEM_COLOUR,
-    }
-}
 
 /// `[lo, hi]` padded by 8 % of the span (or of the value, or 1, when flat), so flat data and
 /// a reference line both sit inside the frame.
@@ -100,19 +94,7 @@ impl Figure for MetricChart {
                 continue;
             }
             pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-            let c = colour(m);
-            chart
-                .draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(2)))
-                .map_err(e2s)?
-                .label(m.name().to_uppercase())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
-            let marker = |x: f64, y: f64| -> DynElement<'static, DB, (f64, f64)> {
-                match m {
-                    Method::Sph => Circle::new((x, y), 5, c.filled()).into_dyn(),
-                    Method::Fem => TriangleMarker::new((x, y), 6, c.filled()).into_dyn(),
-                }
-            };
-            chart.draw_series(pts.iter().map(|p| marker(p.0, p.1))).map_err(e2s)?;
+            draw_method_series(&mut chart, m, &pts)?;
         }
         // Failed runs: a cross just above the lower axis, in the method's colour.
         let y_fail = y0 + 0.03 * (y1 - y0);

@@ -35,11 +35,39 @@ pub struct ErrorCostFigure {
     pub points: Vec<CostPoint>,
 }
 
-fn colour(m: Method) -> RGBColor {
+/// The method's colour on every study chart.
+pub(crate) fn colour(m: Method) -> RGBColor {
     match m {
         Method::Sph => SPH_COLOUR,
         Method::Fem => FEM_COLOUR,
     }
+}
+
+/// One method's points `(x, y)`, sorted by x: a line in its colour with its legend entry,
+/// and a marker per point (SPH circles, FEM triangles), as every study chart draws them.
+pub(crate) fn draw_method_series<DB, CT>(
+    chart: &mut ChartContext<'_, DB, CT>,
+    m: Method,
+    pts: &[(f64, f64)],
+) -> Result<(), String>
+where
+    DB: DrawingBackend,
+    CT: CoordTranslate<From = (f64, f64)>,
+{
+    let c = colour(m);
+    chart
+        .draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(2)))
+        .map_err(e2s)?
+        .label(m.name().to_uppercase())
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+    let marker = |x: f64, y: f64| -> DynElement<'static, DB, (f64, f64)> {
+        match m {
+            Method::Sph => Circle::new((x, y), 5, c.filled()).into_dyn(),
+            Method::Fem => TriangleMarker::new((x, y), 6, c.filled()).into_dyn(),
+        }
+    };
+    chart.draw_series(pts.iter().map(|p| marker(p.0, p.1))).map_err(e2s)?;
+    Ok(())
 }
 
 /// A compact tick label: 3 significant digits, no trailing zeros.
@@ -106,18 +134,8 @@ impl ErrorCostFigure {
             }
             pts.sort_by(|a, b| a.0.total_cmp(&b.0));
             let c = colour(m);
-            chart
-                .draw_series(LineSeries::new(pts.iter().map(|p| (p.0, p.1)), c.stroke_width(2)))
-                .map_err(e2s)?
-                .label(m.name().to_uppercase())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
-            let marker = |x: f64, y: f64| -> DynElement<'static, DB, (f64, f64)> {
-                match m {
-                    Method::Sph => Circle::new((x, y), 5, c.filled()).into_dyn(),
-                    Method::Fem => TriangleMarker::new((x, y), 6, c.filled()).into_dyn(),
-                }
-            };
-            chart.draw_series(pts.iter().map(|p| marker(p.0, p.1))).map_err(e2s)?;
+            let xy: Vec<(f64, f64)> = pts.iter().map(|p| (p.0, p.1)).collect();
+            draw_method_series(&mut chart, m, &xy)?;
             chart
                 .draw_series(pts.iter().map(|p| {
                     // Up and right of the marker by a constant factor on the log axes.
