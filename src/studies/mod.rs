@@ -48,6 +48,16 @@ pub fn run_parallel<T: Send>(
         .collect()
 }
 
+/// A run's status for a report table: "completed", or the status with the stroke reached and
+/// the reason.
+pub fn status_cell(run: &ecap_scene::RunSummary) -> String {
+    if run.status == ecap_scene::Status::Completed {
+        "completed".to_string()
+    } else {
+        format!("{} at {:.1} mm: {}", run.status.name(), run.stroke_reached_mm, run.reason)
+    }
+}
+
 /// Writes `fig` as `dir/name.png` (atomically: temporary file, then rename).
 pub fn render_png(dir: &Path, name: &str, fig: &impl Figure) -> Result<PathBuf> {
     ecap_compare::figures::register_font();

@@ -163,11 +163,7 @@ fn markdown(s: &ParamSweep) -> Result<String> {
     for r in &s.runs {
         let done = r.run.status == Status::Completed;
         let m = if done { &r.metrics } else { &StudyMetrics::default() };
-        let status = if done {
-            "completed".to_string()
-        } else {
-            format!("{} at {:.1} mm: {}", r.run.status.name(), r.run.stroke_reached_mm, r.run.reason)
-        };
+        let status = crate::studies::status_cell(&r.run);
         writeln!(
             md,
             "| {} | {} | {} | {} | {:.1} | {} | {} | {} | {} | {} | {} | {} |",

@@ -72,11 +72,7 @@ pub fn write_sweep(sweep: &Sweep, dir: &Path) -> Result<()> {
     for r in &sweep.rungs {
         // A failed run's metrics describe a partial stroke: in the CSV and JSON only.
         let m = if r.run.status == Status::Completed { &r.metrics } else { &Headline::default() };
-        let status = if r.run.status == Status::Completed {
-            "completed".to_string()
-        } else {
-            format!("{} at {:.1} mm: {}", r.run.status.name(), r.run.stroke_reached_mm, r.run.reason)
-        };
+        let status = crate::studies::status_cell(&r.run);
         writeln!(
             md,
             "| {} | {} | {} | {} | {} | {:.1} | {:.0} | {} | {} | {} | {} | {} |",
