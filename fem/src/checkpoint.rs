@@ -73,6 +73,9 @@ pub(crate) struct SolverState {
     /// Accumulated frictional dissipation, N mm / mm.
     #[serde(default)]
     friction_work: f64,
+    /// The piston face's slip history (empty while the piston is frictionless).
+    #[serde(default)]
+    piston_slip: Vec<f64>,
 }
 
 impl SolverState {
@@ -94,6 +97,7 @@ impl SolverState {
             krylov_iterations: solver.krylov_iterations,
             slip: solver.slip.clone(),
             friction_work: solver.friction_work,
+            piston_slip: solver.piston_slip.clone(),
         }
     }
 
@@ -107,7 +111,8 @@ impl SolverState {
             && self.stress.len() == solver.stress.len()
             && self.nodal_area.len() == solver.nodal_area.len()
             && self.contact_force.len() == solver.contact_force.len()
-            && self.slip.len() == solver.slip.len();
+            && self.slip.len() == solver.slip.len()
+            && self.piston_slip.len() == solver.piston_slip.len();
         if !fits {
             return Err(FemError::Resume(format!(
                 "the state does not fit this mesh of {} dofs and {} elements ({} slip values)",
@@ -131,6 +136,7 @@ impl SolverState {
         solver.krylov_iterations = self.krylov_iterations;
         solver.slip = self.slip;
         solver.friction_work = self.friction_work;
+        solver.piston_slip = self.piston_slip;
         Ok(())
     }
 }

@@ -109,6 +109,48 @@ pub fn friction(
     })
 }
 
+/// One piston-face node's friction at an iterate ([`piston_friction`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PistonOut {
+    /// Tangential force `t` along +x on the node's residual (the new history value).
+    pub traction: f64,
+    /// `dt/dx` in stick (`k_t`, the node's own x); 0 in slip.
+    pub stick_stiffness: f64,
+    /// `dt/df_N` in slip (`mu sign(t_tr)`: the cone follows the normal force); 0 in stick.
+    pub normal_factor: f64,
+    /// True inside the slip cone.
+    pub stick: bool,
+    /// Frictional dissipation of the increment, `t (t_tr - t) / k_t`, N mm / mm.
+    pub dissipation: f64,
+}
+
+/// The same return mapping for a node of the piston face: its normal (y) displacement is
+/// prescribed, so the normal force `f_N` is the node's reaction, not a penalty, and the
+/// flat piston does not move sideways, so the tangent is +x. From the converged x position
+/// `x_n` and force `t_n`: `t_tr = t_n + k_t (x - x_n)`; stick `|t_tr| <= mu f_N`, else
+/// `t = mu f_N sign(t_tr)`. In slip `t` depends on the reaction, i.e. on every dof of the
+/// node's elements, which makes the tangent's row `-mu sign(t_tr)` times the reaction's.
+/// A node the piston does not press (`f_N <= 0`) carries no friction.
+pub fn piston_friction(law: Coulomb, x: f64, x_n: f64, t_n: f64, f_n: f64) -> PistonOut {
+    let kt = law.stiffness;
+    let t_tr = t_n + kt * (x - x_n);
+    let limit = law.mu * f_n.max(0.0);
+    if t_tr.abs() <= limit {
+        PistonOut { traction: t_tr, stick_stiffness: kt, normal_factor: 0.0, stick: true, dissipation: 0.0 }
+    } else {
+        let s = t_tr.signum();
+        let t = limit * s;
+        let normal_factor = if f_n > 0.0 { law.mu * s } else { 0.0 };
+        PistonOut {
+            traction: t,
+            stick_stiffness: 0.0,
+            normal_factor,
+            stick: false,
+            dissipation: t * (t_tr - t) / kt,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,6 +1,6 @@
 //! The ECAP run: the billet mesh in the die, the piston as prescribed vertical displacement
-//! of the top nodes (free to slide sideways), adaptive piston increments, and the common
-//! result (SPEC §3, §4).
+//! of the top nodes (free to slide sideways, against Coulomb friction when the case has
+//! `piston_friction`), adaptive piston increments, and the common result (SPEC §3, §4).
 
 use crate::FemError;
 use crate::checkpoint::{FemState, Pressing, SolverState};
@@ -49,14 +49,6 @@ fn validate(settings: &FemSettings, scene: &Scene) -> Result<(), FemError> {
         if !(v > 0.0 && v.is_finite()) {
             return Err(FemError::Settings(format!("{name} = {v} must be positive")));
         }
-    }
-    // Issue 15: friction at the piston face (its prescribed dofs) is not built in the FEM yet;
-    // a case asking for it is refused rather than run frictionless.
-    if scene.piston_friction > 0.0 {
-        return Err(FemError::Settings(format!(
-            "contact.piston_friction = {} is not supported by the FEM (die_friction is)",
-            scene.piston_friction
-        )));
     }
     if settings.max_newton_iterations == 0 {
         return Err(FemError::Settings("max_newton_iterations must be at least 1".into()));
@@ -123,6 +115,11 @@ pub fn run_controlled(
     if scene.die_friction > 0.0 {
         let stiffness = solver.model().penalty;
         solver.set_friction(0, Coulomb { mu: scene.die_friction, stiffness })?;
+    }
+    // At the piston face the normal force is the top nodes' reaction (coulomb_friction).
+    if scene.piston_friction > 0.0 {
+        let stiffness = solver.model().penalty;
+        solver.set_piston_friction(Coulomb { mu: scene.piston_friction, stiffness })?;
     }
     let ctl = NewtonSettings {
         tolerance: settings.newton_tolerance,

@@ -8,7 +8,7 @@
 //! converged state untouched, so the caller can cut back.
 
 use crate::contact::{Obstacle, penalty, vertex_edge_penalty};
-use crate::coulomb_friction::{Coulomb, friction};
+use crate::coulomb_friction::{Coulomb, friction, piston_friction};
 use crate::exponential_map::{Constants, PointState};
 use crate::linear::LinearSystem;
 use crate::mesh::Mesh;
@@ -162,6 +162,16 @@ struct Evaluation {
     dissipation: f64,
     /// Contact nodes on the slip cone.
     slipping: usize,
+    /// Tangential forces of the piston-face nodes at this iterate, empty without its friction.
+    piston_slip: Vec<f64>,
+}
+
+/// Coulomb friction at the piston face: the nodes whose y is prescribed and x free.
+struct PistonFace {
+    law: Coulomb,
+    nodes: Vec<usize>,
+    /// The elements around each node, with the node's local index in them.
+    adjacent: Vec<Vec<(usize, usize)>>,
 }
 
 /// The solver: owns the model, the converged state and the linear system.
@@ -209,6 +219,19 @@ pub struct Solver {
     pub slip: Vec<f64>,
     /// Accumulated frictional dissipation, N mm / mm.
     pub friction_work: f64,
+    /// Coulomb friction at the piston face (`None`: frictionless).
+    piston: Option<PistonFace>,
+    /// Converged tangential force of each piston-face node (its slip history), N/mm; empty
+    /// while the piston is frictionless.
+    pub piston_slip: Vec<f64>,
+}
+
+fn add2(a: &mut [[f64; 2]; 2], b: &[[f64; 2]; 2]) {
+    for i in 0..2 {
+        for j in 0..2 {
+            a[i][j] += b[i][j];
+        }
+    }
 }
 
 fn norm(v: impl Iterator<Item = f64>) -> f64 {
@@ -336,6 +359,8 @@ impl Solver {
             friction: vec![None; model.obstacles.len()],
             slip: Vec::new(),
             friction_work: 0.0,
+            piston: None,
+            piston_slip: Vec::new(),
             model,
         })
     }
@@ -370,9 +395,42 @@ impl Solver {
         Ok(())
     }
 
-    /// Whether any obstacle has friction.
+    /// Puts Coulomb friction `law` on the piston face: every node whose y displacement is
+    /// prescribed and whose x is free ([`piston_friction`]). Refused when there is none.
+    pub fn set_piston_friction(&mut self, law: Coulomb) -> Result<(), crate::FemError> {
+        let ok = |v: f64| v > 0.0 && v.is_finite();
+        if !(ok(law.mu) && ok(law.stiffness)) {
+            return Err(crate::FemError::Settings(format!(
+                "piston friction mu = {} and stiffness = {} must be positive",
+                law.mu, law.stiffness
+            )));
+        }
+        let nn = self.model.mesh.nodes.len();
+        let nodes: Vec<usize> =
+            (0..nn).filter(|&n| self.eq[2 * n + 1] == NONE && self.eq[2 * n] != NONE).collect();
+        if nodes.is_empty() {
+            return Err(crate::FemError::Settings("piston friction without a piston face".into()));
+        }
+        let mut slot = vec![NONE; nn];
+        for (k, &n) in nodes.iter().enumerate() {
+            slot[n] = k;
+        }
+        let mut adjacent = vec![Vec::new(); nodes.len()];
+        for (e, c) in self.model.mesh.cells.iter().enumerate() {
+            for (i, &n) in c.iter().enumerate() {
+                if slot[n] != NONE {
+                    adjacent[slot[n]].push((e, i));
+                }
+            }
+        }
+        self.piston_slip = vec![0.0; nodes.len()];
+        self.piston = Some(PistonFace { law, nodes, adjacent });
+        Ok(())
+    }
+
+    /// Whether any obstacle or the piston has friction.
     pub fn has_friction(&self) -> bool {
-        self.friction.iter().any(Option::is_some)
+        self.friction.iter().any(Option::is_some) || self.piston.is_some()
     }
 
     /// Elastic energy stored in the body now, `sum (p^2 / 2K + s:s / 4G) A` over the
@@ -413,6 +471,9 @@ impl Solver {
                     total += 0.5 * t * t / law.stiffness;
                 }
             }
+        }
+        if let Some(face) = &self.piston {
+            total += self.piston_slip.iter().map(|t| 0.5 * t * t / face.law.stiffness).sum::<f64>();
         }
         total
     }
@@ -503,6 +564,9 @@ impl Solver {
         let no = self.model.obstacles.len();
         let mut slip = if self.slip.is_empty() { Vec::new() } else { vec![0.0; self.slip.len()] };
         let (mut dissipation, mut slipping) = (0.0, 0);
+        // The walls' tangent at each node, kept for the piston friction's reaction row.
+        let mut wall_tangent =
+            if self.piston.is_some() { vec![[[0.0; 2]; 2]; mesh.nodes.len()] } else { Vec::new() };
         for &(d, f) in &self.model.loads {
             residual[d] -= self.load_factor * f;
         }
@@ -517,6 +581,9 @@ impl Solver {
                     max_penetration = max_penetration.max(d);
                     residual[2 * n] += f[0];
                     residual[2 * n + 1] += f[1];
+                    if let Some(w) = wall_tangent.get_mut(n) {
+                        add2(w, &t);
+                    }
                     if tangent {
                         let vals = self.linear.values_mut();
                         for (k, &p) in self.node_pos[n].iter().enumerate() {
@@ -540,6 +607,9 @@ impl Solver {
                     contact[o][1] -= fr.force[1];
                     residual[2 * n] += fr.force[0];
                     residual[2 * n + 1] += fr.force[1];
+                    if let Some(w) = wall_tangent.get_mut(n) {
+                        add2(w, &fr.tangent);
+                    }
                     if tangent {
                         let vals = self.linear.values_mut();
                         for (k, &p) in self.node_pos[n].iter().enumerate() {
@@ -575,6 +645,40 @@ impl Solver {
                 }
             }
         }
+        // Piston-face friction (coulomb_friction::piston_friction): the normal force is the
+        // node's reaction, -r_y, complete once the elements and the walls are in.
+        let mut piston_slip = Vec::new();
+        if let Some(face) = &self.piston {
+            piston_slip.reserve(face.nodes.len());
+            for (k, &n) in face.nodes.iter().enumerate() {
+                let x = mesh.nodes[n][0] + u[2 * n];
+                let x_n = mesh.nodes[n][0] + self.u[2 * n];
+                let out = piston_friction(face.law, x, x_n, self.piston_slip[k], -residual[2 * n + 1]);
+                piston_slip.push(out.traction);
+                dissipation += out.dissipation;
+                slipping += usize::from(!out.stick);
+                residual[2 * n] += out.traction;
+                if !tangent {
+                    continue;
+                }
+                let vals = self.linear.values_mut();
+                // Stick: d t / d x = k_t. Slip: d t / d u_j = -mu sign(t_tr) d r_y / d u_j, the
+                // reaction's row (the elements' and the walls') moved into the node's x row.
+                let m = -out.normal_factor;
+                vals[self.node_pos[n][0]] += out.stick_stiffness + m * wall_tangent[n][1][0];
+                if m != 0.0 {
+                    for &(e, i) in &face.adjacent[k] {
+                        let row = &elems[e].stiffness[2 * i + 1];
+                        let pos = &self.elem_pos[e * 64 + 16 * i..e * 64 + 16 * i + 8];
+                        for b in 0..8 {
+                            if pos[b] != NONE {
+                                vals[pos[b]] += m * row[b];
+                            }
+                        }
+                    }
+                }
+            }
+        }
         self.timers.add(stage::CONTACT, t1.elapsed().as_secs_f64());
         Ok(Evaluation {
             residual,
@@ -586,6 +690,7 @@ impl Solver {
             slip,
             dissipation,
             slipping,
+            piston_slip,
         })
     }
 
@@ -845,6 +950,11 @@ impl Solver {
         self.plastic_work += work;
         if !ev.slip.is_empty() {
             self.slip = ev.slip;
+        }
+        if !ev.piston_slip.is_empty() {
+            self.piston_slip = ev.piston_slip;
+        }
+        if self.has_friction() {
             self.friction_work += ev.dissipation;
         }
         IncrementReport {
@@ -872,5 +982,81 @@ impl Solver {
             }
         }
         sum.iter().zip(&cnt).map(|(s, c)| if *c > 0.0 { s / c } else { 0.0 }).collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::contact::FlatWall;
+    use ecap_scene::{Element, Material};
+
+    /// The assembled tangent with Coulomb friction on a platen and on the piston face, part
+    /// of each face slipping, against central differences of the residual (free rows and
+    /// columns): the slip rows' dependence on the piston reaction included.
+    #[test]
+    fn friction_tangent_with_a_rough_piston_matches_finite_differences() {
+        let material = Material {
+            density: 8.96e-9,
+            youngs_modulus: 124_000.0,
+            poisson_ratio: 0.33,
+            yield_stress: 400.0,
+            hardening_modulus: 0.0,
+        };
+        let mesh = Mesh::rectangle([0.0, 0.0], 2.0, 1.0, 4, 2);
+        let top = mesh.sets.top.clone();
+        let mut constrained: Vec<usize> = top.iter().map(|&t| 2 * t + 1).collect();
+        constrained.extend((0..mesh.nodes.len()).filter(|&i| mesh.nodes[i][0] == 0.0).map(|i| 2 * i));
+        let model = Model {
+            mesh,
+            material,
+            element: Element::Q4Fbar,
+            constrained: constrained.clone(),
+            obstacles: vec![Box::new(FlatWall::new([0.0, 0.0], [0.0, -1.0]))],
+            penalty: 10.0 * 124_000.0 / 0.5,
+            gap_tolerance: 1e-9,
+            loads: Vec::new(),
+            vertices: Vec::new(),
+        };
+        let k = model.penalty;
+        let mut s = Solver::new(model).unwrap();
+        s.set_friction(0, Coulomb { mu: 0.2, stiffness: k }).unwrap();
+        s.set_piston_friction(Coulomb { mu: 0.2, stiffness: k }).unwrap();
+        let ctl = NewtonSettings {
+            tolerance: 1e-10,
+            max_iterations: 40,
+            line_search: true,
+            force_floor: 1e-3,
+            krylov: false,
+        };
+        let pres =
+            |d: f64| constrained.iter().map(|&c| if c % 2 == 1 { -d } else { 0.0 }).collect::<Vec<_>>();
+        for step in 1..=6 {
+            s.increment(&pres(0.004 * step as f64), 0.0, &ctl).unwrap();
+        }
+        // A state part-way into the next increment: the converged one moved along the last.
+        let u: Vec<f64> = s.u.iter().zip(&s.last_increment).map(|(u, du)| u + 0.5 * du).collect();
+        let ev = s.evaluate(&u, true).unwrap();
+        assert!(ev.slipping > 0, "nothing slips");
+        let free: Vec<usize> = (0..u.len()).filter(|&d| s.eq[d] != NONE).collect();
+        let h = 1e-8;
+        let mut worst: f64 = 0.0;
+        for &j in &free {
+            let mut e = vec![0.0; s.n_free];
+            e[s.eq[j]] = 1.0;
+            let mut column = vec![0.0; s.n_free];
+            s.linear.apply(&e, &mut column);
+            let (mut up, mut down) = (u.clone(), u.clone());
+            up[j] += h;
+            down[j] -= h;
+            let (ru, rd) =
+                (s.evaluate(&up, false).unwrap().residual, s.evaluate(&down, false).unwrap().residual);
+            let scale = column.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            for &i in &free {
+                let fd = (ru[i] - rd[i]) / (2.0 * h);
+                worst = worst.max((fd - column[s.eq[i]]).abs() / scale);
+            }
+        }
+        assert!(worst < 1e-4, "tangent vs finite differences: worst relative error {worst:.3e}");
     }
 }

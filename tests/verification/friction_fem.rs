@@ -301,14 +301,114 @@ fn issue15_fem_frictionless_is_bitwise_unchanged() {
     }
 }
 
-/// The FEM has no piston friction yet: a case asking for it is refused with the field's
-/// name, not run frictionless.
+/// Plane-strain compression of the same strip between a rough rigid platen (an obstacle,
+/// `set_friction`) and a rough piston (prescribed y, free x, `set_piston_friction`: the
+/// normal force is the nodes' reaction): the half model about x = 0 over the whole height.
+/// By the mid-plane's symmetry both faces carry the same friction, so the mean pressure is
+/// the slab method's (as in the quarter-model test, 3 %) and the piston's tangential
+/// reaction is mu times its normal one wherever the face slides. Newton ends
+/// quadratically in every increment once the stick/slip set settles (the last step cuts the
+/// residual a hundredfold; the tangent itself is checked against finite differences in
+/// `model::tests`).
 #[test]
-fn issue15_fem_refuses_piston_friction() {
+fn issue15_fem_rough_piston_matches_the_slab_method() {
+    let (a0, h0, n, reduction, steps, mu) = (4.0, 2.0, [32, 16], 0.04, 16, 0.1);
+    let mat = material(400.0);
+    let mesh = Mesh::rectangle([0.0, 0.0], a0, h0, n[0], n[1]);
+    let top = mesh.sets.top.clone();
+    let corner =
+        *mesh.sets.bottom.iter().max_by(|&&p, &&q| mesh.nodes[p][0].total_cmp(&mesh.nodes[q][0])).unwrap();
+    let left: Vec<usize> = (0..mesh.nodes.len()).filter(|&i| mesh.nodes[i][0] == 0.0).collect();
+    let mut constrained: Vec<usize> = top.iter().map(|&t| 2 * t + 1).collect();
+    constrained.extend(left.iter().map(|&l| 2 * l));
+    let mut m = block_on_plane(a0, h0, n[0], n[1], mat, constrained.clone());
+    m.mesh = mesh;
+    let k = m.penalty;
+    let mut s = Solver::new(m).unwrap();
+    s.set_friction(0, Coulomb { mu, stiffness: k }).unwrap();
+    s.set_piston_friction(Coulomb { mu, stiffness: k }).unwrap();
+    let two_k = 2.0 * 400.0 / 3f64.sqrt();
+    let (mut d, mut cut, mut iterations, mut ends) = (0.0, 0u32, Vec::new(), Vec::new());
+    for step in 1..=steps {
+        let target = h0 * reduction * step as f64 / steps as f64;
+        while d < target {
+            let next = (d + (target - d) / f64::from(1u32 << cut)).min(target);
+            let pres: Vec<f64> = constrained.iter().map(|&c| if c % 2 == 1 { -next } else { 0.0 }).collect();
+            match s.increment(&pres, 0.0, &newton(1e-9)) {
+                Ok(rep) => {
+                    iterations.push(rep.iterations);
+                    if let [.., before, last] = rep.residuals[..] {
+                        ends.push(last / before);
+                    }
+                    d = next;
+                    cut = cut.saturating_sub(1);
+                }
+                Err(_) if cut < 8 => cut += 1,
+                Err(e) => panic!("at {d:.4e} mm: {e}"),
+            }
+        }
+    }
+    let a = s.positions()[corner][0];
+    let h = h0 - d;
+    let p_platen = s.contact_force[0][1] / a / two_k;
+    let normal: f64 = -top.iter().map(|&t| s.force[2 * t + 1]).sum::<f64>();
+    let p_piston = normal / a / two_k;
+    let slab = slab_pressure(mu, a, h);
+    // The piston face's tangential force: the sum of its nodes' friction, which the left
+    // symmetry plane's reaction balances with the platen's.
+    let shear: f64 = s.piston_slip.iter().map(|t| t.abs()).sum();
+    eprintln!(
+        "rough piston mu {mu}: platen p/2k {p_platen:.4}, piston p/2k {p_piston:.4}, slab {slab:.4} at w/h {:.3} \
+         ({:+.2} %), piston shear / mu N {:.4}, dissipation {:.4e}, {} increments, Newton {iterations:?}",
+        2.0 * a / h,
+        100.0 * (p_piston / slab - 1.0),
+        shear / (mu * normal),
+        s.friction_work,
+        iterations.len()
+    );
+    assert!((p_piston / p_platen - 1.0).abs() < 1e-6, "piston {p_piston} vs platen {p_platen}");
+    assert!((p_piston / slab - 1.0).abs() < 0.03, "p/2k {p_piston:.4} vs slab {slab:.4}");
+    // Friction only resists the outward flow: bounded by the cone and a good part of it.
+    assert!(
+        shear <= mu * normal * (1.0 + 1e-9) && shear > 0.5 * mu * normal,
+        "shear {shear} vs mu N {}",
+        mu * normal
+    );
+    let slowest = ends.iter().fold(0.0f64, |m, &r| m.max(r));
+    assert!(slowest < 1e-2, "Newton's last step cut the residual only by {slowest:.2e}: {ends:?}");
+}
+
+/// The ECAP run with piston friction (psi = 45° at 2 mm): it completes, friction at the
+/// piston dissipates energy and the account closes (piston work = plastic + elastic +
+/// frictional dissipation + springs, 2 %), and the pressing force is not below the
+/// frictionless run's.
+#[test]
+fn issue15_fem_ecap_with_piston_friction() {
     let mut case = resolve_case("fagan2012-psi45").unwrap();
+    let mut settings = case.fem_settings(ResolutionName::Coarse);
+    settings.element_mm = 2.0;
+    let free = ecap_fem::run(&case.scene, &settings, "free", &Quiet).unwrap();
     case.file.contact.piston_friction = 0.1;
     case.scene = ecap_scene::validate::validate(&case.file, "piston-friction").unwrap();
-    let settings = case.fem_settings(ResolutionName::Coarse);
-    let err = ecap_fem::run(&case.scene, &settings, "piston-friction", &Quiet).unwrap_err();
-    assert!(err.to_string().contains("piston_friction"), "{err}");
+    let r = ecap_fem::run(&case.scene, &settings, "piston-friction", &Quiet).unwrap();
+    assert_eq!(r.status, Status::Completed, "{}", r.reason);
+    let last = r.history.last().unwrap();
+    let e = last.energy.as_ref().expect("a run with friction keeps its energy account");
+    let sum = e.plastic + e.elastic + e.contact_dissipated + e.contact_stored;
+    eprintln!(
+        "piston friction 0.1: work {:.1}, plastic {:.1}, elastic {:.1}, friction {:.1}, springs {:.1}, residual {:+.3} %",
+        e.input,
+        e.plastic,
+        e.elastic,
+        e.contact_dissipated,
+        e.contact_stored,
+        100.0 * (e.input - sum) / e.input
+    );
+    assert!(e.contact_dissipated > 0.0, "no dissipation at the piston");
+    assert!((e.input - sum).abs() < 0.02 * e.input, "energy account {sum} vs {}", e.input);
+    let mean = |r: &RunResult| {
+        let h: Vec<_> = r.history.iter().filter(|s| s.stroke_mm >= 0.5 * r.stroke_mm).collect();
+        h.iter().map(|s| s.force_n_per_mm).sum::<f64>() / h.len() as f64
+    };
+    assert!(mean(&r) >= mean(&free) * (1.0 - 1e-3), "force {} vs frictionless {}", mean(&r), mean(&free));
 }
