@@ -266,8 +266,12 @@ pub fn run_controlled(
                 let at = worst.map_or(String::new(), |w| {
                     let walls = solver.model().obstacles[0].walls_near(w.position, 0.1 * h);
                     format!(
-                        "; node {} at [{:.4}, {:.4}] mm touches: {walls}",
-                        w.node, w.position[0], w.position[1]
+                        "; node {} at [{:.4}, {:.4}] mm touches: {walls}; its elements' distortion \
+                         (longest edge² / area, 1 for the initial squares) is up to {:.1}",
+                        w.node,
+                        w.position[0],
+                        w.position[1],
+                        solver.aspect_around(w.node)
                     )
                 });
                 failure = Some(format!(

@@ -968,6 +968,24 @@ impl Solver {
         }
     }
 
+    /// The largest shape distortion among the elements around `node` now: longest edge²
+    /// over area, 1 for a square and the initial mesh, large for a sliver that Newton's
+    /// tangent no longer resolves (failure reports name it).
+    pub fn aspect_around(&self, node: usize) -> f64 {
+        let x = self.positions();
+        let mut worst: f64 = 0.0;
+        for c in self.model.mesh.cells.iter().filter(|c| c.contains(&node)) {
+            let p = c.map(|n| x[n]);
+            let area =
+                0.5 * (0..4).map(|a| p[a][0] * p[(a + 1) % 4][1] - p[(a + 1) % 4][0] * p[a][1]).sum::<f64>();
+            let edge = (0..4)
+                .map(|a| (p[(a + 1) % 4][0] - p[a][0]).hypot(p[(a + 1) % 4][1] - p[a][1]))
+                .fold(0.0, f64::max);
+            worst = worst.max(if area > 0.0 { edge * edge / area } else { f64::INFINITY });
+        }
+        worst
+    }
+
     /// Quadrature-point values extrapolated to the nodes and averaged over the elements
     /// sharing each node.
     pub fn nodal_average(&self, values: &[[f64; 4]]) -> Vec<f64> {
@@ -991,18 +1009,49 @@ mod tests {
     use crate::contact::FlatWall;
     use ecap_scene::{Element, Material};
 
-    /// The assembled tangent with Coulomb friction on a platen and on the piston face, part
-    /// of each face slipping, against central differences of the residual (free rows and
-    /// columns): the slip rows' dependence on the piston reaction included.
-    #[test]
-    fn friction_tangent_with_a_rough_piston_matches_finite_differences() {
-        let material = Material {
+    /// Copper-like elastic-perfectly-plastic material (E 124 GPa, yield 400 MPa).
+    fn copper() -> Material {
+        Material {
             density: 8.96e-9,
             youngs_modulus: 124_000.0,
             poisson_ratio: 0.33,
             yield_stress: 400.0,
             hardening_modulus: 0.0,
+        }
+    }
+
+    /// The distortion measure of failure reports: 1 for the initial squares, and the
+    /// longest edge² over the area for a block squashed to a 4:1 sliver (area kept).
+    #[test]
+    fn aspect_is_one_for_squares_and_grows_for_slivers() {
+        let material = copper();
+        let model = Model {
+            mesh: Mesh::rectangle([0.0, 0.0], 1.0, 1.0, 1, 1),
+            material,
+            element: Element::Q4Fbar,
+            constrained: Vec::new(),
+            obstacles: Vec::new(),
+            penalty: 1.0,
+            gap_tolerance: 1e-9,
+            loads: Vec::new(),
+            vertices: Vec::new(),
         };
+        let mut s = Solver::new(model).unwrap();
+        assert!((s.aspect_around(0) - 1.0).abs() < 1e-12);
+        for (n, x) in s.model.mesh.nodes.clone().iter().enumerate() {
+            s.u[2 * n] = x[0];
+            s.u[2 * n + 1] = -0.5 * x[1];
+        }
+        // 2 x 0.5: longest edge 2, area 1.
+        assert!((s.aspect_around(3) - 4.0).abs() < 1e-12, "{}", s.aspect_around(3));
+    }
+
+    /// The assembled tangent with Coulomb friction on a platen and on the piston face, part
+    /// of each face slipping, against central differences of the residual (free rows and
+    /// columns): the slip rows' dependence on the piston reaction included.
+    #[test]
+    fn friction_tangent_with_a_rough_piston_matches_finite_differences() {
+        let material = copper();
         let mesh = Mesh::rectangle([0.0, 0.0], 2.0, 1.0, 4, 2);
         let top = mesh.sets.top.clone();
         let mut constrained: Vec<usize> = top.iter().map(|&t| 2 * t + 1).collect();
