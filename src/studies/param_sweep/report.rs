@@ -126,10 +126,16 @@ fn csv_table(s: &ParamSweep) -> Result<Vec<u8>> {
 fn markdown(s: &ParamSweep) -> Result<String> {
     let mut md = String::new();
     let b = &s.bound;
+    let methods: Vec<Method> =
+        [Method::Sph, Method::Fem].into_iter().filter(|m| s.runs.iter().any(|r| r.method == *m)).collect();
+    let by = match methods[..] {
+        [one] => format!("by {} alone", one.to_string().to_uppercase()),
+        _ => "by both methods".to_string(),
+    };
     writeln!(md, "# Parameter sweep: `{}`, `{}`\n", s.case, s.param)?;
     writeln!(
         md,
-        "The case with `{}` set to each of {} ({}), each variant run by both methods at the case's `{}` \
+        "The case with `{}` set to each of {} ({}), each variant run {} at the case's `{}` \
          resolution and cached under its own key. Metrics (SPEC §5) of each run at the end of its stroke: \
          the mean piston force over the second half of the stroke, the ABCD band's mean PEEQ, the strain \
          inhomogeneity (eps_max − eps_min) / eps_avg across the width in the steady zone, the corner-gap \
@@ -141,6 +147,7 @@ fn markdown(s: &ParamSweep) -> Result<String> {
         s.param,
         s.values.len(),
         s.values.iter().map(|v| v.to_string()).collect::<Vec<_>>().join(", "),
+        by,
         s.resolution,
         s.corner_square_mm2,
         100.0 * SLOW,
@@ -181,8 +188,6 @@ fn markdown(s: &ParamSweep) -> Result<String> {
             opt(m.dead_metal_peak_mm2, 2)
         )?;
     }
-    let methods: Vec<Method> =
-        [Method::Sph, Method::Fem].into_iter().filter(|m| s.runs.iter().any(|r| r.method == *m)).collect();
     if methods.len() == 2 {
         writeln!(md, "\n## SPH against FEM\n")?;
         writeln!(md, "(SPH − FEM) / FEM per value, where both runs completed.\n")?;
