@@ -2,7 +2,7 @@
 //! on a rough rigid plane (stick below mu N, slip at mu N), plane-strain compression
 //! between rough platens against the slab method, and frictionless runs bitwise unchanged.
 
-use ecap_fem::{Coulomb, FlatWall, Mesh, Model, NewtonSettings, Solver};
+use ecap_fem::{Coulomb, FlatWall, IncrementReport, Mesh, Model, NewtonSettings, Solver};
 use ecap_scene::{Element, Material, Quiet, ResolutionName, RunResult, Status, resolve_case};
 
 /// Copper-like elastic-perfectly-plastic material (E 124 GPa, nu 0.33) of yield `sigma_y`.
@@ -145,11 +145,56 @@ fn issue15_fem_block_sticks_below_mu_n_and_slides_at_mu_n() {
     );
 }
 
-/// Plane-strain compression of a strip of width `2 a0` and height `h0` between rough rigid
-/// platens (Coulomb `mu`), to a height reduction `reduction`: the quarter model (symmetric
-/// about x = 0 and the mid-plane y = h0/2, which moves down as a shear-free piston) on the
-/// rough rigid platen y = 0. Returns, per increment, (mean platen pressure over 2k, current
-/// half width a, current height h).
+/// A `a0 x height` strip of `n` F-bar elements on the rigid platen y = 0 (Coulomb friction
+/// `mu` when positive), its left edge a symmetry plane (x fixed) and its top the piston
+/// face (y prescribed, x free). Returns the solver, the top nodes, the bottom-right corner
+/// node and the constrained dofs.
+fn strip_on_platen(mu: f64, a0: f64, height: f64, n: [usize; 2]) -> (Solver, Vec<usize>, usize, Vec<usize>) {
+    let mesh = Mesh::rectangle([0.0, 0.0], a0, height, n[0], n[1]);
+    let top = mesh.sets.top.clone();
+    let corner =
+        *mesh.sets.bottom.iter().max_by(|&&p, &&q| mesh.nodes[p][0].total_cmp(&mesh.nodes[q][0])).unwrap();
+    let left: Vec<usize> = (0..mesh.nodes.len()).filter(|&i| mesh.nodes[i][0] == 0.0).collect();
+    let mut constrained: Vec<usize> = top.iter().map(|&t| 2 * t + 1).collect();
+    constrained.extend(left.iter().map(|&l| 2 * l));
+    let mut m = block_on_plane(a0, height, n[0], n[1], material(400.0), constrained.clone());
+    m.mesh = mesh;
+    let k = m.penalty;
+    let mut s = Solver::new(m).unwrap();
+    if mu > 0.0 {
+        s.set_friction(0, Coulomb { mu, stiffness: k }).unwrap();
+    }
+    (s, top, corner, constrained)
+}
+
+/// Presses the strip's top from `*d` down to `target` mm with the ECAP run's cut-backs
+/// (halve the sub-step until Newton converges), keeping each increment's report.
+fn press_to(
+    s: &mut Solver,
+    constrained: &[usize],
+    target: f64,
+    (d, cut): (&mut f64, &mut u32),
+    reports: &mut Vec<IncrementReport>,
+) {
+    while *d < target {
+        let next = (*d + (target - *d) / f64::from(1u32 << *cut)).min(target);
+        let pres: Vec<f64> = constrained.iter().map(|&c| if c % 2 == 1 { -next } else { 0.0 }).collect();
+        match s.increment(&pres, 0.0, &newton(1e-9)) {
+            Ok(rep) => {
+                reports.push(rep);
+                *d = next;
+                *cut = cut.saturating_sub(1);
+            }
+            Err(_) if *cut < 8 => *cut += 1,
+            Err(e) => panic!("at {:.4e} mm: {e}", *d),
+        }
+    }
+}
+
+/// Plane-strain compression of a strip `2 a0 x h0` of `n` elements (the quarter model,
+/// symmetric about x = 0 and the mid-plane y = h0/2, which moves down as a shear-free piston)
+/// on the rough rigid platen y = 0. Returns, per step, (mean platen pressure over 2k,
+/// current half width a, current height h).
 fn rough_platens(
     mu: f64,
     a0: f64,
@@ -158,44 +203,18 @@ fn rough_platens(
     reduction: f64,
     steps: usize,
 ) -> Vec<(f64, f64, f64)> {
-    let mat = material(400.0);
-    let mesh = Mesh::rectangle([0.0, 0.0], a0, 0.5 * h0, n[0], n[1]);
-    let top = mesh.sets.top.clone();
-    let corner =
-        *mesh.sets.bottom.iter().max_by(|&&p, &&q| mesh.nodes[p][0].total_cmp(&mesh.nodes[q][0])).unwrap();
-    let left: Vec<usize> = (0..mesh.nodes.len()).filter(|&i| mesh.nodes[i][0] == 0.0).collect();
-    let mut constrained: Vec<usize> = top.iter().map(|&t| 2 * t + 1).collect();
-    constrained.extend(left.iter().map(|&l| 2 * l));
-    let mut m = block_on_plane(a0, 0.5 * h0, n[0], n[1], mat, constrained.clone());
-    m.mesh = mesh;
-    let k = m.penalty;
-    let mut s = Solver::new(m).unwrap();
-    if mu > 0.0 {
-        s.set_friction(0, Coulomb { mu, stiffness: k }).unwrap();
-    }
+    let (mut s, _, corner, constrained) = strip_on_platen(mu, a0, 0.5 * h0, n);
     let two_k = 2.0 * 400.0 / 3f64.sqrt();
     let mut out = Vec::new();
-    let (mut d, mut cut, mut iterations) = (0.0, 0u32, Vec::new());
+    let (mut d, mut cut, mut reports) = (0.0, 0u32, Vec::new());
     for step in 1..=steps {
         let target = 0.5 * h0 * reduction * step as f64 / steps as f64;
-        // Cut-backs as the ECAP run makes them: halve the sub-step until Newton converges.
-        while d < target {
-            let next = (d + (target - d) / f64::from(1u32 << cut)).min(target);
-            let pres: Vec<f64> = constrained.iter().map(|&c| if c % 2 == 1 { -next } else { 0.0 }).collect();
-            match s.increment(&pres, 0.0, &newton(1e-9)) {
-                Ok(rep) => {
-                    iterations.push(rep.iterations);
-                    d = next;
-                    cut = cut.saturating_sub(1);
-                }
-                Err(_) if cut < 8 => cut += 1,
-                Err(e) => panic!("mu {mu} at {d:.4e} mm: {e}"),
-            }
-        }
+        press_to(&mut s, &constrained, target, (&mut d, &mut cut), &mut reports);
         let a = s.positions()[corner][0];
         let h = h0 - 2.0 * d;
         out.push((s.contact_force[0][1] / a / two_k, a, h));
     }
+    let iterations: Vec<usize> = reports.iter().map(|r| r.iterations).collect();
     eprintln!("mu {mu}: {} increments for {steps} steps, Newton iterations {iterations:?}", iterations.len());
     out
 }
@@ -313,41 +332,28 @@ fn issue15_fem_frictionless_is_bitwise_unchanged() {
 #[test]
 fn issue15_fem_rough_piston_matches_the_slab_method() {
     let (a0, h0, n, reduction, steps, mu) = (4.0, 2.0, [32, 16], 0.04, 16, 0.1);
-    let mat = material(400.0);
-    let mesh = Mesh::rectangle([0.0, 0.0], a0, h0, n[0], n[1]);
-    let top = mesh.sets.top.clone();
-    let corner =
-        *mesh.sets.bottom.iter().max_by(|&&p, &&q| mesh.nodes[p][0].total_cmp(&mesh.nodes[q][0])).unwrap();
-    let left: Vec<usize> = (0..mesh.nodes.len()).filter(|&i| mesh.nodes[i][0] == 0.0).collect();
-    let mut constrained: Vec<usize> = top.iter().map(|&t| 2 * t + 1).collect();
-    constrained.extend(left.iter().map(|&l| 2 * l));
-    let mut m = block_on_plane(a0, h0, n[0], n[1], mat, constrained.clone());
-    m.mesh = mesh;
-    let k = m.penalty;
-    let mut s = Solver::new(m).unwrap();
-    s.set_friction(0, Coulomb { mu, stiffness: k }).unwrap();
+    let (mut s, top, corner, constrained) = strip_on_platen(mu, a0, h0, n);
+    let k = s.model().penalty;
     s.set_piston_friction(Coulomb { mu, stiffness: k }).unwrap();
     let two_k = 2.0 * 400.0 / 3f64.sqrt();
-    let (mut d, mut cut, mut iterations, mut ends) = (0.0, 0u32, Vec::new(), Vec::new());
+    let (mut d, mut cut, mut reports) = (0.0, 0u32, Vec::new());
     for step in 1..=steps {
-        let target = h0 * reduction * step as f64 / steps as f64;
-        while d < target {
-            let next = (d + (target - d) / f64::from(1u32 << cut)).min(target);
-            let pres: Vec<f64> = constrained.iter().map(|&c| if c % 2 == 1 { -next } else { 0.0 }).collect();
-            match s.increment(&pres, 0.0, &newton(1e-9)) {
-                Ok(rep) => {
-                    iterations.push(rep.iterations);
-                    if let [.., before, last] = rep.residuals[..] {
-                        ends.push(last / before);
-                    }
-                    d = next;
-                    cut = cut.saturating_sub(1);
-                }
-                Err(_) if cut < 8 => cut += 1,
-                Err(e) => panic!("at {d:.4e} mm: {e}"),
-            }
-        }
+        press_to(
+            &mut s,
+            &constrained,
+            h0 * reduction * step as f64 / steps as f64,
+            (&mut d, &mut cut),
+            &mut reports,
+        );
     }
+    let iterations: Vec<usize> = reports.iter().map(|r| r.iterations).collect();
+    let ends: Vec<f64> = reports
+        .iter()
+        .filter_map(|r| match r.residuals[..] {
+            [.., before, last] => Some(last / before),
+            _ => None,
+        })
+        .collect();
     let a = s.positions()[corner][0];
     let h = h0 - d;
     let p_platen = s.contact_force[0][1] / a / two_k;
