@@ -36,6 +36,21 @@ pub struct Coulomb {
     pub stiffness: f64,
 }
 
+impl Coulomb {
+    /// Refuses a law whose mu or stiffness is not positive and finite (`what` names it).
+    pub fn check(&self, what: &str) -> Result<(), crate::FemError> {
+        let ok = |v: f64| v > 0.0 && v.is_finite();
+        if ok(self.mu) && ok(self.stiffness) {
+            Ok(())
+        } else {
+            Err(crate::FemError::Settings(format!(
+                "{what} mu = {} and stiffness = {} must be positive",
+                self.mu, self.stiffness
+            )))
+        }
+    }
+}
+
 /// One node's friction at an iterate: the tangential force, its residual contribution and
 /// tangent, whether it sticks, and the dissipation of the increment so far.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -82,17 +97,17 @@ pub fn friction(
     } else {
         [[0.0; 2]; 2]
     };
-    let stick = t_tr.abs() <= limit;
-    let (t, dt) = if stick {
+    let cone = return_to_cone(t_tr, limit, kt);
+    let (t, stick) = (cone.traction, cone.stick);
+    let dt = if stick {
         // dt/dx_j = k_t (tau_j + sum_i dtau_i/dx_j dx_i).
-        let dt = [
+        [
             kt * (tau[0] + dtau[0][0] * dx[0] + dtau[1][0] * dx[1]),
             kt * (tau[1] + dtau[0][1] * dx[0] + dtau[1][1] * dx[1]),
-        ];
-        (t_tr, dt)
+        ]
     } else {
         let s = t_tr.signum();
-        (limit * s, [law.mu * k * s * n[0], law.mu * k * s * n[1]])
+        [law.mu * k * s * n[0], law.mu * k * s * n[1]]
     };
     let mut tangent = [[0.0; 2]; 2];
     for i in 0..2 {
@@ -105,8 +120,23 @@ pub fn friction(
         force: [t * tau[0], t * tau[1]],
         tangent,
         stick,
-        dissipation: t * (t_tr - t) / kt,
+        dissipation: cone.dissipation,
     })
+}
+
+/// The scalar return mapping both faces share: the trial force `t_tr` stays if it is inside
+/// the cone `|t_tr| <= limit`, else it returns to `limit sign(t_tr)`; the dissipation is
+/// `t (t_tr - t) / k_t` (module header).
+struct Cone {
+    traction: f64,
+    stick: bool,
+    dissipation: f64,
+}
+
+fn return_to_cone(t_tr: f64, limit: f64, kt: f64) -> Cone {
+    let stick = t_tr.abs() <= limit;
+    let t = if stick { t_tr } else { limit * t_tr.signum() };
+    Cone { traction: t, stick, dissipation: t * (t_tr - t) / kt }
 }
 
 /// One piston-face node's friction at an iterate ([`piston_friction`]).
@@ -134,20 +164,14 @@ pub struct PistonOut {
 pub fn piston_friction(law: Coulomb, x: f64, x_n: f64, t_n: f64, f_n: f64) -> PistonOut {
     let kt = law.stiffness;
     let t_tr = t_n + kt * (x - x_n);
-    let limit = law.mu * f_n.max(0.0);
-    if t_tr.abs() <= limit {
-        PistonOut { traction: t_tr, stick_stiffness: kt, normal_factor: 0.0, stick: true, dissipation: 0.0 }
-    } else {
-        let s = t_tr.signum();
-        let t = limit * s;
-        let normal_factor = if f_n > 0.0 { law.mu * s } else { 0.0 };
-        PistonOut {
-            traction: t,
-            stick_stiffness: 0.0,
-            normal_factor,
-            stick: false,
-            dissipation: t * (t_tr - t) / kt,
-        }
+    let cone = return_to_cone(t_tr, law.mu * f_n.max(0.0), kt);
+    let pressed_slip = !cone.stick && f_n > 0.0;
+    PistonOut {
+        traction: cone.traction,
+        stick_stiffness: if cone.stick { kt } else { 0.0 },
+        normal_factor: if pressed_slip { law.mu * t_tr.signum() } else { 0.0 },
+        stick: cone.stick,
+        dissipation: cone.dissipation,
     }
 }
 

@@ -14,6 +14,7 @@ use crate::linear::LinearSystem;
 use crate::mesh::Mesh;
 use crate::q4_fbar::{ElementOut, element};
 use ecap_scene::timers::stage;
+use ecap_scene::vec2::{cross, norm as length, sub};
 use ecap_scene::{Element, Material, StageTimers};
 use rayon::prelude::*;
 
@@ -170,6 +171,8 @@ struct Evaluation {
 struct PistonFace {
     law: Coulomb,
     nodes: Vec<usize>,
+    /// Each mesh node's index in `nodes`, `NONE` off the face.
+    slot: Vec<usize>,
     /// The elements around each node, with the node's local index in them.
     adjacent: Vec<Vec<(usize, usize)>>,
 }
@@ -224,14 +227,6 @@ pub struct Solver {
     /// Converged tangential force of each piston-face node (its slip history), N/mm; empty
     /// while the piston is frictionless.
     pub piston_slip: Vec<f64>,
-}
-
-fn add2(a: &mut [[f64; 2]; 2], b: &[[f64; 2]; 2]) {
-    for i in 0..2 {
-        for j in 0..2 {
-            a[i][j] += b[i][j];
-        }
-    }
 }
 
 fn norm(v: impl Iterator<Item = f64>) -> f64 {
@@ -381,13 +376,7 @@ impl Solver {
         if obstacle >= self.friction.len() {
             return Err(crate::FemError::Settings(format!("friction on missing obstacle {obstacle}")));
         }
-        let ok = |v: f64| v > 0.0 && v.is_finite();
-        if !(ok(law.mu) && ok(law.stiffness)) {
-            return Err(crate::FemError::Settings(format!(
-                "friction mu = {} and stiffness = {} must be positive",
-                law.mu, law.stiffness
-            )));
-        }
+        law.check("friction")?;
         self.friction[obstacle] = Some(law);
         if self.slip.is_empty() {
             self.slip = vec![0.0; self.model.mesh.nodes.len() * self.friction.len()];
@@ -398,13 +387,7 @@ impl Solver {
     /// Puts Coulomb friction `law` on the piston face: every node whose y displacement is
     /// prescribed and whose x is free ([`piston_friction`]). Refused when there is none.
     pub fn set_piston_friction(&mut self, law: Coulomb) -> Result<(), crate::FemError> {
-        let ok = |v: f64| v > 0.0 && v.is_finite();
-        if !(ok(law.mu) && ok(law.stiffness)) {
-            return Err(crate::FemError::Settings(format!(
-                "piston friction mu = {} and stiffness = {} must be positive",
-                law.mu, law.stiffness
-            )));
-        }
+        law.check("piston friction")?;
         let nn = self.model.mesh.nodes.len();
         let nodes: Vec<usize> =
             (0..nn).filter(|&n| self.eq[2 * n + 1] == NONE && self.eq[2 * n] != NONE).collect();
@@ -424,7 +407,7 @@ impl Solver {
             }
         }
         self.piston_slip = vec![0.0; nodes.len()];
-        self.piston = Some(PistonFace { law, nodes, adjacent });
+        self.piston = Some(PistonFace { law, nodes, slot, adjacent });
         Ok(())
     }
 
@@ -564,9 +547,9 @@ impl Solver {
         let no = self.model.obstacles.len();
         let mut slip = if self.slip.is_empty() { Vec::new() } else { vec![0.0; self.slip.len()] };
         let (mut dissipation, mut slipping) = (0.0, 0);
-        // The walls' tangent at each node, kept for the piston friction's reaction row.
-        let mut wall_tangent =
-            if self.piston.is_some() { vec![[[0.0; 2]; 2]; mesh.nodes.len()] } else { Vec::new() };
+        // The walls' d r_y / d u_x at each piston-face node, for its friction's reaction row.
+        let mut wall_ryx = self.piston.as_ref().map_or(Vec::new(), |f| vec![0.0; f.nodes.len()]);
+        let piston_slot = |n: usize| self.piston.as_ref().map_or(NONE, |f| f.slot[n]);
         for &(d, f) in &self.model.loads {
             residual[d] -= self.load_factor * f;
         }
@@ -581,8 +564,8 @@ impl Solver {
                     max_penetration = max_penetration.max(d);
                     residual[2 * n] += f[0];
                     residual[2 * n + 1] += f[1];
-                    if let Some(w) = wall_tangent.get_mut(n) {
-                        add2(w, &t);
+                    if let Some(w) = wall_ryx.get_mut(piston_slot(n)) {
+                        *w += t[1][0];
                     }
                     if tangent {
                         let vals = self.linear.values_mut();
@@ -607,8 +590,8 @@ impl Solver {
                     contact[o][1] -= fr.force[1];
                     residual[2 * n] += fr.force[0];
                     residual[2 * n + 1] += fr.force[1];
-                    if let Some(w) = wall_tangent.get_mut(n) {
-                        add2(w, &fr.tangent);
+                    if let Some(w) = wall_ryx.get_mut(piston_slot(n)) {
+                        *w += fr.tangent[1][0];
                     }
                     if tangent {
                         let vals = self.linear.values_mut();
@@ -665,7 +648,7 @@ impl Solver {
                 // Stick: d t / d x = k_t. Slip: d t / d u_j = -mu sign(t_tr) d r_y / d u_j, the
                 // reaction's row (the elements' and the walls') moved into the node's x row.
                 let m = -out.normal_factor;
-                vals[self.node_pos[n][0]] += out.stick_stiffness + m * wall_tangent[n][1][0];
+                vals[self.node_pos[n][0]] += out.stick_stiffness + m * wall_ryx[k];
                 if m != 0.0 {
                     for &(e, i) in &face.adjacent[k] {
                         let row = &elems[e].stiffness[2 * i + 1];
@@ -972,15 +955,14 @@ impl Solver {
     /// over area, 1 for a square and the initial mesh, large for a sliver that Newton's
     /// tangent no longer resolves (failure reports name it).
     pub fn aspect_around(&self, node: usize) -> f64 {
-        let x = self.positions();
+        let at = |n: usize| {
+            [self.model.mesh.nodes[n][0] + self.u[2 * n], self.model.mesh.nodes[n][1] + self.u[2 * n + 1]]
+        };
         let mut worst: f64 = 0.0;
         for c in self.model.mesh.cells.iter().filter(|c| c.contains(&node)) {
-            let p = c.map(|n| x[n]);
-            let area =
-                0.5 * (0..4).map(|a| p[a][0] * p[(a + 1) % 4][1] - p[(a + 1) % 4][0] * p[a][1]).sum::<f64>();
-            let edge = (0..4)
-                .map(|a| (p[(a + 1) % 4][0] - p[a][0]).hypot(p[(a + 1) % 4][1] - p[a][1]))
-                .fold(0.0, f64::max);
+            let p = c.map(at);
+            let area = 0.5 * (0..4).map(|a| cross(p[a], p[(a + 1) % 4])).sum::<f64>();
+            let edge = (0..4).map(|a| length(sub(p[(a + 1) % 4], p[a]))).fold(0.0, f64::max);
             worst = worst.max(if area > 0.0 { edge * edge / area } else { f64::INFINITY });
         }
         worst
