@@ -1,6 +1,7 @@
 //! Runs one ECAP case with the FEM and prints the cost breakdown (release timing for the
 //! performance report): `cargo run --release -p ecap-fem --example fem_ecap -- CASE H [q4]`;
-//! `FEM_STROKE=3` shortens the stroke to 3 mm, `FEM_VERBOSE=1` prints every increment.
+//! `FEM_STROKE=3` shortens the stroke to 3 mm, `FEM_INCREMENT_RATIO=0.5` sets the largest
+//! increment to half an element, `FEM_VERBOSE=1` prints every increment.
 
 use ecap_scene::{Element, Progress, ResolutionName, resolve_case};
 
@@ -24,17 +25,23 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if let Some(h) = args.get(2) {
         settings.element_mm = h.parse()?;
     }
+    if let Some(r) = std::env::var_os("FEM_INCREMENT_RATIO") {
+        settings.increment_ratio = r.to_string_lossy().parse()?;
+    }
     if args.get(3).is_some_and(|s| s == "q4") {
         settings.element = Element::Q4;
     }
     let r = ecap_fem::run(&case.scene, &settings, &case.file.name, &Print)?;
     println!("case {} h {} mm: {:?} {}", r.case, r.resolution_mm, r.status, r.reason);
     println!(
-        "stroke {:.3}/{} mm, increments {}, Newton iterations {}, elements {}, dofs {}, threads {}",
+        "stroke {:.3}/{} mm, increments {}, Newton iterations {}, GMRES iterations {}, factorisations {}, \
+         elements {}, dofs {}, threads {}",
         r.stroke_reached_mm,
         r.stroke_mm,
         r.cost.steps,
         r.cost.iterations,
+        r.cost.linear_iterations,
+        r.cost.factorisations,
         r.cost.points,
         r.cost.dofs,
         r.cost.threads

@@ -78,33 +78,66 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     {
         use faer::sparse::linalg::cholesky::{
-            CholeskySymbolicParams, SymmetricOrdering, factorize_symbolic_cholesky,
+            CholeskySymbolicParams, LdltRef, SymmetricOrdering, factorize_symbolic_cholesky,
         };
-        let sym = factorize_symbolic_cholesky(
-            a.symbolic(),
-            faer::Side::Lower,
-            SymmetricOrdering::Amd,
-            CholeskySymbolicParams::default(),
-        )?;
-        println!("AMD(A+A^T) symmetric factor nnz(L) {}", sym.len_val());
-        let mut lv = vec![0.0f64; sym.len_val()];
-        for par in [faer::Par::Seq, faer::get_global_parallelism()] {
-            let mut mem = faer::dyn_stack::MemBuffer::new(
-                sym.factorize_numeric_ldlt_scratch::<f64>(par, Default::default()),
-            );
-            let t = Instant::now();
-            for _ in 0..reps {
-                let _ = sym.factorize_numeric_ldlt(
-                    &mut lv,
-                    a,
-                    faer::Side::Lower,
-                    faer::linalg::cholesky::ldlt::factor::LdltRegularization::default(),
-                    par,
-                    faer::dyn_stack::MemStack::new(&mut mem),
-                    Default::default(),
-                );
+        let nrows = a.nrows();
+        let b: Vec<f64> = (0..nrows).map(|i| ((i * 7919) % 101) as f64 - 50.0).collect();
+        let t = Instant::now();
+        for _ in 0..reps {
+            let mut y = vec![0.0; nrows];
+            lin.apply(&b, &mut y);
+        }
+        println!("matvec {:.3} ms", 1e3 * t.elapsed().as_secs_f64() / reps as f64);
+        for (name, thr) in [
+            ("default", faer::sparse::linalg::SupernodalThreshold::AUTO),
+            ("supernodal", faer::sparse::linalg::SupernodalThreshold::FORCE_SUPERNODAL),
+            ("simplicial", faer::sparse::linalg::SupernodalThreshold::FORCE_SIMPLICIAL),
+        ] {
+            let params =
+                CholeskySymbolicParams { supernodal_flop_ratio_threshold: thr, ..Default::default() };
+            let sym =
+                factorize_symbolic_cholesky(a.symbolic(), faer::Side::Lower, SymmetricOrdering::Amd, params)?;
+            println!("LDLT {name}: nnz(L) {}", sym.len_val());
+            macro_rules! time_ldlt {
+                ($t:ty) => {{
+                    let af: Vec<$t> = a.val().iter().map(|&v| v as $t).collect();
+                    let am = faer::sparse::SparseColMatRef::<usize, $t>::new(a.symbolic(), &af);
+                    let mut lv = vec![0.0 as $t; sym.len_val()];
+                    let mut mem = faer::dyn_stack::MemBuffer::new(
+                        sym.factorize_numeric_ldlt_scratch::<$t>(faer::Par::Seq, Default::default()),
+                    );
+                    let t = Instant::now();
+                    for _ in 0..reps {
+                        let _ = sym.factorize_numeric_ldlt(
+                            &mut lv,
+                            am,
+                            faer::Side::Lower,
+                            faer::linalg::cholesky::ldlt::factor::LdltRegularization::default(),
+                            faer::Par::Seq,
+                            faer::dyn_stack::MemStack::new(&mut mem),
+                            Default::default(),
+                        );
+                    }
+                    let tf = 1e3 * t.elapsed().as_secs_f64() / reps as f64;
+                    let mut smem =
+                        faer::dyn_stack::MemBuffer::new(sym.solve_in_place_scratch::<$t>(1, faer::Par::Seq));
+                    let mut x: Vec<$t> = b.iter().map(|&v| v as $t).collect();
+                    let t = Instant::now();
+                    for _ in 0..reps {
+                        let xm = faer::MatMut::from_column_major_slice_mut(&mut x, nrows, 1);
+                        LdltRef::new(&sym, &lv).solve_in_place_with_conj(
+                            faer::Conj::No,
+                            xm,
+                            faer::Par::Seq,
+                            faer::dyn_stack::MemStack::new(&mut smem),
+                        );
+                    }
+                    let ts = 1e3 * t.elapsed().as_secs_f64() / reps as f64;
+                    println!("  {}: numeric {tf:.3} ms, solve {ts:.3} ms", stringify!($t));
+                }};
             }
-            println!("numeric LDLT (AMD, {par:?}) {:.3} ms", 1e3 * t.elapsed().as_secs_f64() / reps as f64);
+            time_ldlt!(f64);
+            time_ldlt!(f32);
         }
     }
     Ok(())

@@ -7,8 +7,8 @@
 //! supernodal and sequential below [`PARALLEL_DOFS`] unknowns (on 4–7k dofs 4x faster than
 //! faer's parallel choice; at 24k dofs the parallel one is 1.6x faster, measured with
 //! `examples/fem_linear.rs`). The ECAP run solves by GMRES ([`crate::gmres`]) instead,
-//! preconditioned by the `LDLᵀ` of the symmetric part `(A + Aᵀ)/2` on an AMD ordering: a
-//! quarter of the LU's cost (25 against 101 ms at 24k dofs), built on first use.
+//! preconditioned by the single-precision supernodal `LDLᵀ` of the symmetric part
+//! `(A + Aᵀ)/2` on an AMD ordering (a fifth of the LU's cost at 24k dofs), built on first use.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
@@ -38,13 +38,18 @@ pub struct LinearSystem {
 }
 
 /// `LDLᵀ` of the symmetric part `(A + Aᵀ)/2` on an AMD ordering of the (structurally
-/// symmetric) pattern: a quarter of the LU's cost, the preconditioner of [`crate::gmres`].
+/// symmetric) pattern, in single precision: the preconditioner of [`crate::gmres`], whose
+/// outer iteration and residual stay in double precision, so only its rate depends on the
+/// factor's accuracy. Half the memory traffic of the triangular solves that dominate GMRES
+/// (24k dofs: 2.8 against 6.4 ms a solve, 22 against 31 ms a factorisation).
 struct Preconditioner {
     /// Position of `(c, r)` for the entry `(r, c)` at each value position.
     transpose: Vec<usize>,
-    symmetric: SparseColMat<usize, f64>,
+    symmetric: SparseColMat<usize, f32>,
     symbolic: SymbolicCholesky<usize>,
-    values: Vec<f64>,
+    values: Vec<f32>,
+    /// The vector being preconditioned, in single precision.
+    work: Vec<f32>,
     factored: bool,
     factor_mem: MemBuffer,
     solve_mem: MemBuffer,
@@ -225,18 +230,24 @@ impl Preconditioner {
             matrix.symbolic(),
             faer::Side::Lower,
             SymmetricOrdering::Amd,
-            CholeskySymbolicParams::default(),
+            CholeskySymbolicParams {
+                supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
+                ..Default::default()
+            },
         )
         .map_err(|e| SolveError(format!("symbolic LDLT: {e:?}")))?;
         let factor_mem =
-            MemBuffer::try_new(symbolic.factorize_numeric_ldlt_scratch::<f64>(Par::Seq, Default::default()))
+            MemBuffer::try_new(symbolic.factorize_numeric_ldlt_scratch::<f32>(Par::Seq, Default::default()))
                 .map_err(|e| SolveError(format!("LDLT scratch: {e:?}")))?;
-        let solve_mem = MemBuffer::try_new(symbolic.solve_in_place_scratch::<f64>(1, Par::Seq))
+        let solve_mem = MemBuffer::try_new(symbolic.solve_in_place_scratch::<f32>(1, Par::Seq))
             .map_err(|e| SolveError(format!("LDLT solve scratch: {e:?}")))?;
+        let pattern = matrix.symbolic().to_owned().map_err(|e| SolveError(format!("pattern copy: {e:?}")))?;
+        let symmetric = SparseColMat::new(pattern, vec![0.0f32; ri.len()]);
         Ok(Preconditioner {
             transpose,
-            symmetric: matrix.clone(),
+            symmetric,
             values: vec![0.0; symbolic.len_val()],
+            work: vec![0.0; n],
             symbolic,
             factored: false,
             factor_mem,
@@ -248,7 +259,7 @@ impl Preconditioner {
         self.factored = false;
         let a = matrix.val();
         for (k, s) in self.symmetric.val_mut().iter_mut().enumerate() {
-            *s = 0.5 * (a[k] + a[self.transpose[k]]);
+            *s = (0.5 * (a[k] + a[self.transpose[k]])) as f32;
         }
         self.symbolic
             .factorize_numeric_ldlt(
@@ -269,12 +280,64 @@ impl Preconditioner {
     }
 
     fn apply(&mut self, v: &mut [f64]) {
-        let mut x = faer::MatMut::from_column_major_slice_mut(v, v.len(), 1);
+        for (w, &x) in self.work.iter_mut().zip(v.iter()) {
+            *w = x as f32;
+        }
+        let x = faer::MatMut::from_column_major_slice_mut(&mut self.work, v.len(), 1);
         LdltRef::new(&self.symbolic, &self.values).solve_in_place_with_conj(
             Conj::No,
-            x.as_mut(),
+            x,
             Par::Seq,
             MemStack::new(&mut self.solve_mem),
         );
+        for (x, &w) in v.iter_mut().zip(&self.work) {
+            *x = f64::from(w);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A convection–diffusion operator on an `m x m` grid (5-point, non-symmetric) with a
+    /// penalty of 1e6 times the diagonal on every seventh unknown, like a tangent with
+    /// contact rows: the single-precision preconditioner must not cap GMRES's
+    /// double-precision accuracy.
+    #[test]
+    fn single_precision_preconditioner_reaches_a_double_precision_residual() {
+        let m = 40;
+        let n = m * m;
+        let id = |i: usize, j: usize| i * m + j;
+        let mut entries = Vec::new();
+        for i in 0..m {
+            for j in 0..m {
+                let r = id(i, j);
+                let penalty = if (i + j) % 7 == 0 { 4e6 } else { 0.0 };
+                entries.push((r, r, 4.0 + penalty));
+                for (di, dj, c) in [(-1i64, 0i64, -1.3), (1, 0, -0.7), (0, -1, -1.1), (0, 1, -0.9)] {
+                    let (a, b) = (i as i64 + di, j as i64 + dj);
+                    if (0..m as i64).contains(&a) && (0..m as i64).contains(&b) {
+                        entries.push((r, id(a as usize, b as usize), c));
+                    }
+                }
+            }
+        }
+        let pairs: Vec<(usize, usize)> = entries.iter().flat_map(|&(r, c, _)| [(r, c), (c, r)]).collect();
+        let mut sys = LinearSystem::new(n, &pairs).unwrap();
+        for &(r, c, v) in &entries {
+            let p = sys.position(r, c).unwrap();
+            sys.values_mut()[p] += v;
+        }
+        let b: Vec<f64> = (0..n).map(|k| ((k * 37) % 11) as f64 - 5.0).collect();
+        sys.factorise_preconditioner().unwrap();
+        let mut x = vec![0.0; n];
+        let its = sys.solve_krylov(&b, &mut x, 1e-12, 200).map_err(|e| format!("{e:?}")).unwrap();
+        let mut ax = vec![0.0; n];
+        sys.apply(&x, &mut ax);
+        let res = ax.iter().zip(&b).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt();
+        let bn = b.iter().map(|v| v * v).sum::<f64>().sqrt();
+        assert!(res <= 1e-12 * bn, "relative residual {:.2e} after {its} iterations", res / bn);
+        assert!(its <= 40, "{its} GMRES iterations on the single-precision preconditioner");
     }
 }

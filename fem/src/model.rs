@@ -498,25 +498,23 @@ impl Solver {
         let consts = self.consts;
         let states = &self.states;
         let t0 = std::time::Instant::now();
-        let outs: Vec<Option<ElementOut>> = mesh
-            .cells
+        // Written in place (an element's output is 1 kB: a second copy cost 8 % of a run).
+        let mut outs: Vec<ElementOut> = Vec::new();
+        mesh.cells
             .par_iter()
             .enumerate()
             .map(|(e, c)| {
                 let xref = [mesh.nodes[c[0]], mesh.nodes[c[1]], mesh.nodes[c[2]], mesh.nodes[c[3]]];
                 let disp = c.map(|n| [u[2 * n], u[2 * n + 1]]);
                 element(kind, &consts, &xref, &disp, &states[e], tangent)
+                    .unwrap_or_else(|| ElementOut::undefined(&states[e]))
             })
-            .collect();
+            .collect_into_vec(&mut outs);
         let mut residual = vec![0.0; u.len()];
         if tangent {
             self.linear.values_mut().fill(0.0);
         }
-        let mut elems = Vec::with_capacity(outs.len());
-        for (e, out) in outs.into_iter().enumerate() {
-            let Some(out) = out else {
-                return Err(IncrementError::Inverted { element: e, det: 0.0 });
-            };
+        for (e, out) in outs.iter().enumerate() {
             if out.min_det.is_nan() || out.min_det <= 0.0 {
                 return Err(IncrementError::Inverted { element: e, det: out.min_det });
             }
@@ -536,7 +534,6 @@ impl Solver {
                     }
                 }
             }
-            elems.push(out);
         }
         let internal_norm = norm(residual.iter().copied());
         self.timers.add(stage::ASSEMBLY, t0.elapsed().as_secs_f64());
@@ -651,7 +648,7 @@ impl Solver {
                 vals[self.node_pos[n][0]] += out.stick_stiffness + m * wall_ryx[k];
                 if m != 0.0 {
                     for &(e, i) in &face.adjacent[k] {
-                        let row = &elems[e].stiffness[2 * i + 1];
+                        let row = &outs[e].stiffness[2 * i + 1];
                         let pos = &self.elem_pos[e * 64 + 16 * i..e * 64 + 16 * i + 8];
                         for b in 0..8 {
                             if pos[b] != NONE {
@@ -666,7 +663,7 @@ impl Solver {
         Ok(Evaluation {
             residual,
             internal_norm,
-            outs: elems,
+            outs,
             max_penetration,
             active,
             contact,

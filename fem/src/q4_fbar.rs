@@ -93,6 +93,22 @@ pub struct ElementOut {
     pub nodal_area: [f64; 4],
 }
 
+impl ElementOut {
+    /// Zero force and tangent, the states unchanged and `min_det` NaN: an element without a
+    /// valid reference Jacobian, which the assembly reports as inverted.
+    pub fn undefined(states: &[PointState; 4]) -> ElementOut {
+        ElementOut {
+            force: [0.0; 8],
+            stiffness: [[0.0; 8]; 8],
+            states: *states,
+            stress: [[0.0; 4]; 4],
+            plastic_work: 0.0,
+            min_det: f64::NAN,
+            nodal_area: [0.0; 4],
+        }
+    }
+}
+
 /// Residual and tangent of one element at nodal displacements `disp`; `None` when the
 /// reference Jacobian is not positive.
 pub fn element(
@@ -109,15 +125,7 @@ pub fn element(
         xcur[a][1] += disp[a][1];
     }
     let xcur = &xcur;
-    let mut out = ElementOut {
-        force: [0.0; 8],
-        stiffness: [[0.0; 8]; 8],
-        states: *states,
-        stress: [[0.0; 4]; 4],
-        plastic_work: 0.0,
-        min_det: f64::INFINITY,
-        nodal_area: [0.0; 4],
-    };
+    let mut out = ElementOut { min_det: f64::INFINITY, ..ElementOut::undefined(states) };
     // Centre quantities for F-bar.
     let (g0_ref, dj0_ref) = gradients(xref, [0.0, 0.0]);
     if dj0_ref <= 0.0 {

@@ -295,15 +295,15 @@ fn digest(r: &RunResult) -> u64 {
 }
 
 /// mu = 0 runs the frictionless code: the bundled psi = 45° and psi = 0° cases at 2 mm give
-/// bitwise the result of the code before friction existed (the digests below were taken
-/// from `ecap-bench run CASE --method fem --resolution-mm 2 --threads 1` built at main
-/// 58edb27, before this change, by the same FNV-1a over its result.json), and no friction
-/// state enters the result (no energy account, which only a run with friction keeps). A
-/// deliberate change of the FEM's numbers must retake the digests.
+/// bitwise the frictionless result (the digests were first taken from the code before
+/// friction existed, main 58edb27, and retaken by this test when issue 11 moved the GMRES
+/// preconditioner to single precision), and no friction state enters the result (no energy
+/// account, which only a run with friction keeps). A deliberate change of the FEM's
+/// numbers must retake the digests (the failure prints them).
 #[test]
 fn issue15_fem_frictionless_is_bitwise_unchanged() {
     for (name, expect, steps) in
-        [("fagan2012-psi45", 0x49ab_4994_4479_2572u64, 84u64), ("fagan2012-psi0", 0x4e25_22dc_bdb7_aca8, 83)]
+        [("fagan2012-psi45", 0x8c95_0275_993f_484eu64, 83u64), ("fagan2012-psi0", 0x0481_b54a_9e02_0b40, 83)]
     {
         let case = resolve_case(name).unwrap();
         assert_eq!(case.scene.die_friction, 0.0);
@@ -315,8 +315,12 @@ fn issue15_fem_frictionless_is_bitwise_unchanged() {
             r.history.iter().all(|s| s.energy.is_none()),
             "{name}: a frictionless run kept a friction account"
         );
-        assert_eq!(r.cost.steps, steps, "{name}: increments");
-        assert_eq!(digest(&r), expect, "{name}: the frictionless result changed bitwise");
+        let got = digest(&r);
+        assert_eq!(
+            (r.cost.steps, got),
+            (steps, expect),
+            "{name}: the frictionless result changed bitwise (increments, digest {got:#x})"
+        );
     }
 }
 
