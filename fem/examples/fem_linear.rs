@@ -82,9 +82,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         };
         let nrows = a.nrows();
         let b: Vec<f64> = (0..nrows).map(|i| ((i * 7919) % 101) as f64 - 50.0).collect();
+        let mut y = vec![0.0; nrows];
         let t = Instant::now();
         for _ in 0..reps {
-            let mut y = vec![0.0; nrows];
             lin.apply(&b, &mut y);
         }
         println!("matvec {:.3} ms", 1e3 * t.elapsed().as_secs_f64() / reps as f64);

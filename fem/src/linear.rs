@@ -40,12 +40,13 @@ pub struct LinearSystem {
 /// `LDLᵀ` of the symmetric part `(A + Aᵀ)/2` on an AMD ordering of the (structurally
 /// symmetric) pattern, in single precision: the preconditioner of [`crate::gmres`], whose
 /// outer iteration and residual stay in double precision, so only its rate depends on the
-/// factor's accuracy. Half the memory traffic of the triangular solves that dominate GMRES
-/// (24k dofs: 2.8 against 6.4 ms a solve, 22 against 31 ms a factorisation).
+/// factor's accuracy. Half the bytes in the triangular solves that dominate GMRES (24k dofs,
+/// idle cores: 3.75 against 5.4 ms a GMRES iteration; the factorisation costs the same).
 struct Preconditioner {
     /// Position of `(c, r)` for the entry `(r, c)` at each value position.
     transpose: Vec<usize>,
-    symmetric: SparseColMat<usize, f32>,
+    /// Values of `(A + Aᵀ)/2` on the matrix's own pattern.
+    symmetric: Vec<f32>,
     symbolic: SymbolicCholesky<usize>,
     values: Vec<f32>,
     /// The vector being preconditioned, in single precision.
@@ -241,11 +242,9 @@ impl Preconditioner {
                 .map_err(|e| SolveError(format!("LDLT scratch: {e:?}")))?;
         let solve_mem = MemBuffer::try_new(symbolic.solve_in_place_scratch::<f32>(1, Par::Seq))
             .map_err(|e| SolveError(format!("LDLT solve scratch: {e:?}")))?;
-        let pattern = matrix.symbolic().to_owned().map_err(|e| SolveError(format!("pattern copy: {e:?}")))?;
-        let symmetric = SparseColMat::new(pattern, vec![0.0f32; ri.len()]);
         Ok(Preconditioner {
             transpose,
-            symmetric,
+            symmetric: vec![0.0; ri.len()],
             values: vec![0.0; symbolic.len_val()],
             work: vec![0.0; n],
             symbolic,
@@ -258,13 +257,13 @@ impl Preconditioner {
     fn factorise(&mut self, matrix: &SparseColMat<usize, f64>) -> Result<(), SolveError> {
         self.factored = false;
         let a = matrix.val();
-        for (k, s) in self.symmetric.val_mut().iter_mut().enumerate() {
+        for (k, s) in self.symmetric.iter_mut().enumerate() {
             *s = (0.5 * (a[k] + a[self.transpose[k]])) as f32;
         }
         self.symbolic
             .factorize_numeric_ldlt(
                 &mut self.values,
-                self.symmetric.as_ref(),
+                faer::sparse::SparseColMatRef::new(matrix.symbolic(), &self.symmetric),
                 faer::Side::Lower,
                 LdltRegularization::default(),
                 Par::Seq,

@@ -507,7 +507,6 @@ impl Solver {
                 let xref = [mesh.nodes[c[0]], mesh.nodes[c[1]], mesh.nodes[c[2]], mesh.nodes[c[3]]];
                 let disp = c.map(|n| [u[2 * n], u[2 * n + 1]]);
                 element(kind, &consts, &xref, &disp, &states[e], tangent)
-                    .unwrap_or_else(|| ElementOut::undefined(&states[e]))
             })
             .collect_into_vec(&mut outs);
         let mut residual = vec![0.0; u.len()];

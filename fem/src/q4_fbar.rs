@@ -109,8 +109,8 @@ impl ElementOut {
     }
 }
 
-/// Residual and tangent of one element at nodal displacements `disp`; `None` when the
-/// reference Jacobian is not positive.
+/// Residual and tangent of one element at nodal displacements `disp`;
+/// [`ElementOut::undefined`] when the reference Jacobian is not positive.
 pub fn element(
     kind: Element,
     m: &Constants,
@@ -118,7 +118,7 @@ pub fn element(
     disp: &[[f64; 2]; 4],
     states: &[PointState; 4],
     with_tangent: bool,
-) -> Option<ElementOut> {
+) -> ElementOut {
     let mut xcur = *xref;
     for a in 0..4 {
         xcur[a][0] += disp[a][0];
@@ -129,7 +129,7 @@ pub fn element(
     // Centre quantities for F-bar.
     let (g0_ref, dj0_ref) = gradients(xref, [0.0, 0.0]);
     if dj0_ref <= 0.0 {
-        return None;
+        return ElementOut::undefined(states);
     }
     let f0 = deformation_gradient(disp, &g0_ref);
     let j0 = det(&f0);
@@ -138,19 +138,19 @@ pub fn element(
         out.min_det = j0;
         if j0.is_nan() || j0 <= 0.0 || dj0_cur.is_nan() || dj0_cur <= 0.0 {
             out.min_det = j0.min(dj0_cur);
-            return Some(out);
+            return out;
         }
     }
     for (gp, &xi) in GAUSS.iter().enumerate() {
         let (g_ref, dj_ref) = gradients(xref, xi);
         if dj_ref <= 0.0 {
-            return None;
+            return ElementOut::undefined(states);
         }
         let f = deformation_gradient(disp, &g_ref);
         let j = det(&f);
         out.min_det = out.min_det.min(j);
         if j.is_nan() || j <= 0.0 {
-            return Some(out);
+            return out;
         }
         let (g, dj_cur) = gradients(xcur, xi);
         // Current volume element dv = det(dx/dxi) w (w = 1).
@@ -224,7 +224,7 @@ pub fn element(
             }
         }
     }
-    Some(out)
+    out
 }
 
 /// Extrapolates quadrature-point values to the element's nodes (bilinear through the
@@ -252,7 +252,7 @@ mod tests {
         let xcur = [[0.01, -0.02], [0.03, -0.02], [-0.05, -0.05], [0.02, 0.05]];
         let states = [PointState::default(); 4];
         for kind in [Element::Q4Fbar, Element::Q4] {
-            let e = element(kind, &m, &xref, &xcur, &states, true).unwrap();
+            let e = element(kind, &m, &xref, &xcur, &states, true);
             assert!(e.states.iter().all(|s| s.eps_p > 0.0), "expected plastic flow");
             let h = 1e-7;
             let mut worst: f64 = 0.0;
@@ -262,8 +262,8 @@ mod tests {
                 let mut xm = xcur;
                 xp[col / 2][col % 2] += h;
                 xm[col / 2][col % 2] -= h;
-                let fp = element(kind, &m, &xref, &xp, &states, false).unwrap().force;
-                let fm = element(kind, &m, &xref, &xm, &states, false).unwrap().force;
+                let fp = element(kind, &m, &xref, &xp, &states, false).force;
+                let fm = element(kind, &m, &xref, &xm, &states, false).force;
                 for row in 0..8 {
                     let fd = (fp[row] - fm[row]) / (2.0 * h);
                     worst = worst.max((fd - e.stiffness[row][col]).abs());
