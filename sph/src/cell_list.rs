@@ -4,21 +4,30 @@
 //! Particles are binned into square cells of side `radius` (support 2h plus a skin);
 //! a counting sort orders them by cell (stable in particle index, so the neighbour order
 //! never depends on the thread count). Each particle then gathers, in parallel, the
-//! particles of higher index in the 3 x 3 surrounding cells closer than `radius`. Every buffer is
-//! allocated once; a rebuild allocates only if the particle cloud spreads over more
-//! cells than ever before.
+//! particles of higher index in the 3 x 3 surrounding cells closer than `radius` into
+//! fixed-stride slots, which are then packed into one contiguous list (the pair passes
+//! stream through it, and padded slots defeat the prefetcher). Every buffer is allocated
+//! once; a rebuild allocates only if the particle cloud spreads over more cells than ever
+//! before.
 
 use rayon::prelude::*;
 
-/// Neighbours of higher index of every particle within `radius`, `stride` slots per particle.
+/// Neighbours of higher index of every particle within `radius`, at most `stride` each.
 #[derive(Debug)]
 pub struct NeighbourList {
     radius: f64,
     stride: usize,
-    /// Neighbour indices, `stride` per particle; the first `count[a]` are valid.
-    pub index: Vec<u32>,
+    /// Neighbour slots of the search, `stride` per particle; the first `count[a]` are valid.
+    slots: Vec<u32>,
     /// Number of neighbours of each particle.
-    pub count: Vec<u32>,
+    count: Vec<u32>,
+    /// The neighbours of all particles, packed: particle `a`'s are `packed[start[a]..start[a + 1]]`.
+    packed: Vec<u32>,
+    /// Where each particle's neighbours start in `packed` (one entry more than particles).
+    start: Vec<u32>,
+    /// One past each particle's highest neighbour (itself + 1 without neighbours): what a
+    /// block of the pair pass reaches, read without touching the lists.
+    top: Vec<u32>,
     cell_of: Vec<u32>,
     cell_start: Vec<u32>,
     sorted: Vec<u32>,
@@ -41,8 +50,11 @@ impl NeighbourList {
         NeighbourList {
             radius,
             stride,
-            index: vec![0; n * stride],
+            slots: vec![0; n * stride],
             count: vec![0; n],
+            packed: Vec::new(),
+            start: vec![0; n + 1],
+            top: vec![0; n],
             cell_of: vec![0; n],
             cell_start: Vec::new(),
             sorted: vec![0; n],
@@ -58,8 +70,17 @@ impl NeighbourList {
     /// The neighbours of particle `a` with an index above `a`.
     #[inline(always)]
     pub fn of(&self, a: usize) -> &[u32] {
-        let s = a * self.stride;
-        &self.index[s..s + self.count[a] as usize]
+        &self.packed[self.start[a] as usize..self.start[a + 1] as usize]
+    }
+
+    /// Number of pairs in the list.
+    pub fn pairs(&self) -> usize {
+        self.packed.len()
+    }
+
+    /// One past the highest particle that the pairs of particles `lo..end` reach (at least `end`).
+    pub fn reach(&self, lo: usize, end: usize) -> usize {
+        self.top[lo..end].iter().fold(end, |r, &t| r.max(t as usize))
     }
 
     /// Positions at the last rebuild, mm (the skin criterion measures displacements from them).
@@ -112,12 +133,13 @@ impl NeighbourList {
         let stride = self.stride;
         let (cell_start, sorted, cell_of) = (&self.cell_start, &self.sorted, &self.cell_of);
         let overflow = self
-            .index
+            .slots
             .par_chunks_mut(stride)
             .zip(self.count.par_iter_mut())
+            .zip(self.top.par_iter_mut())
             .enumerate()
             .with_min_len(256)
-            .map(|(a, (slots, count))| {
+            .map(|(a, ((slots, count), top))| {
                 let c = cell_of[a] as usize;
                 let (cx, cy) = (c % nx, c / nx);
                 let pa = x[a];
@@ -140,9 +162,17 @@ impl NeighbourList {
                     }
                 }
                 *count = k as u32;
+                *top = slots[..k].iter().fold(a as u32 + 1, |t, &b| t.max(b + 1));
                 if total > stride { Some(Overflow { particle: a, neighbours: total }) } else { None }
             })
             .reduce(|| None, |a, b| a.or(b));
+        // Pack the slots (a copy of a few hundred kB, once a rebuild).
+        self.packed.clear();
+        self.start[0] = 0;
+        for a in 0..n {
+            self.packed.extend_from_slice(&self.slots[a * stride..a * stride + self.count[a] as usize]);
+            self.start[a + 1] = self.packed.len() as u32;
+        }
         self.built_at.copy_from_slice(x);
         match overflow {
             Some(o) => Err(o),

@@ -188,7 +188,7 @@ pub(crate) fn pair_pass(
     buf.sweep(
         n,
         &mut works,
-        |lo, end, _| reach(nl, lo, end),
+        |lo, end, _| nl.reach(lo, end),
         |lo, end, sums, work| {
             for a in lo..end {
                 if ph.kernel.is_wendland() {
@@ -204,11 +204,6 @@ pub(crate) fn pair_pass(
         *out = finish(ph, &prep[i], s[i], buf.total(i));
     });
     PairWork::sum(&works, prep, rates)
-}
-
-/// One past the highest particle the pairs of particles `lo..end` in `nl` reach.
-pub(crate) fn reach(nl: &NeighbourList, lo: usize, end: usize) -> usize {
-    (lo..end).flat_map(|a| nl.of(a).iter().map(|&b| b as usize + 1)).fold(end, usize::max)
 }
 
 /// One pair (a, b) within the kernel support, as the pair terms read it.

@@ -35,7 +35,7 @@ use crate::energy::PairWork;
 use crate::jaumann::stress_rate;
 use crate::pair_pass::PairBuffers;
 use crate::rates::{
-    AccSum, KinSums, Pair, Physics, Prep, Rate, corrected_gradient, kinematic_terms, momentum_term, reach,
+    AccSum, KinSums, Pair, Physics, Prep, Rate, corrected_gradient, kinematic_terms, momentum_term,
     stress_terms,
 };
 use crate::state::State;
@@ -49,14 +49,20 @@ use rayon::prelude::*;
 struct PairCache {
     /// One past the highest particle the block's pairs reach.
     hi: usize,
-    /// Where each particle's pairs start in `b` and `wg` (one entry more than particles).
+    /// Where each particle's pairs start in `pairs` (one entry more than particles).
     start: Vec<u32>,
-    /// The other particle of each pair.
-    b: Vec<u32>,
-    /// `(W_ab, W'(r_ab)/r_ab)` of each pair.
-    wg: Vec<[f64; 2]>,
+    /// The pairs, written from the front; never shortened, so a step allocates nothing and
+    /// the writes need no length updates.
+    pairs: Vec<Kept>,
     /// The rates of work on the pair terms of the block's pairs in pass B.
     work: PairWork,
+}
+
+/// One kept pair: the other particle `b` and `(W_ab, W'(r_ab)/r_ab)`.
+#[derive(Clone, Copy, Debug, Default)]
+struct Kept {
+    b: u32,
+    wg: [f64; 2],
 }
 
 /// Work buffers of the two passes, kept between steps.
@@ -108,28 +114,33 @@ pub(crate) fn kinematic_pass(ph: &Physics, nl: &NeighbourList, prep: &[Prep], p:
     kin.sweep(
         n,
         cache,
-        |lo, end, _| reach(nl, lo, end),
+        |lo, end, _| nl.reach(lo, end),
         |lo, end, sums, c| {
             c.hi = lo + sums.len();
-            c.start.clear();
-            c.b.clear();
-            c.wg.clear();
-            for a in lo..end {
-                c.start.push(c.b.len() as u32);
-                if ph.kernel.is_wendland() {
-                    kinematic_pairs::<true>(ph, a, nl.of(a), prep, sums, lo, c);
-                } else {
-                    kinematic_pairs::<false>(ph, a, nl.of(a), prep, sums, lo, c);
-                }
+            let candidates = (lo..end).map(|a| nl.of(a).len()).sum::<usize>();
+            if c.pairs.len() < candidates {
+                c.pairs.resize(candidates, Kept::default());
             }
-            c.start.push(c.b.len() as u32);
+            c.start.clear();
+            let mut kept = 0;
+            for a in lo..end {
+                c.start.push(kept as u32);
+                kept = if ph.kernel.is_wendland() {
+                    kinematic_pairs::<true>(ph, a, nl.of(a), prep, sums, lo, &mut c.pairs, kept)
+                } else {
+                    kinematic_pairs::<false>(ph, a, nl.of(a), prep, sums, lo, &mut c.pairs, kept)
+                };
+            }
+            c.start.push(kept as u32);
         },
     );
 }
 
 /// Pass A's pairs `(a, b)`, `b > a`, of particle `a`: their kinematic terms added to both
-/// particles' `sums` (indexed from `lo`), the pairs within the support kept in `c`.
+/// particles' `sums` (indexed from `lo`), the pairs within the support kept in `pairs` from
+/// `kept` on; returns the new count of kept pairs.
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 fn kinematic_pairs<const WENDLAND: bool>(
     ph: &Physics,
     a: usize,
@@ -137,8 +148,9 @@ fn kinematic_pairs<const WENDLAND: bool>(
     prep: &[Prep],
     sums: &mut [KinSums],
     lo: usize,
-    c: &mut PairCache,
-) {
+    pairs: &mut [Kept],
+    mut kept: usize,
+) -> usize {
     let pa = &prep[a];
     let h = ph.kernel.h();
     let support2 = 4.0 * h * h;
@@ -152,13 +164,14 @@ fn kinematic_pairs<const WENDLAND: bool>(
         }
         // The kernel once per pair: grad_a W_ab = W'(r)/r (x_a - x_b), kept for pass B.
         let (w, g) = ph.kernel.eval_in_support::<WENDLAND>(r2.sqrt());
-        c.b.push(b);
-        c.wg.push([w, g]);
+        pairs[kept] = Kept { b, wg: [w, g] };
+        kept += 1;
         // Continuity, L = -sum V_b v_ab (x) grad W, M = -sum V_b x_ab (x) grad W, XSPH.
         let pair = Pair::new(pa, pb, dx, r2, w, g);
         kinematic_terms(ph, pa, pb, &pair, &mut own, &mut sums[b as usize - lo]);
     }
     sums[a - lo] += own;
+    kept
 }
 
 /// Step 3, the update of every particle from pass A's sums (`dt = None`: the rates of the
@@ -230,8 +243,10 @@ pub(crate) fn force_pass(ph: &Physics, prep: &[Prep], p: &mut Passes, rates: &mu
                 let pa = &prep[a];
                 let mut own = AccSum::default();
                 let mut own_work = [0.0; 2];
-                for k in c.start[a - lo] as usize..c.start[a - lo + 1] as usize {
-                    let (b, [w, g]) = (c.b[k] as usize, c.wg[k]);
+                for &Kept { b, wg: [w, g] } in
+                    &c.pairs[c.start[a - lo] as usize..c.start[a - lo + 1] as usize]
+                {
+                    let b = b as usize;
                     let pb = &prep[b];
                     let dx = [pa.x[0] - pb.x[0], pa.x[1] - pb.x[1]];
                     let r2 = dx[0] * dx[0] + dx[1] * dx[1];
