@@ -154,18 +154,22 @@ fn kinematic_pairs<const WENDLAND: bool>(
     let pa = &prep[a];
     let h = ph.kernel.h();
     let support2 = 4.0 * h * h;
-    let mut own = KinSums::default();
+    // The kernel once per pair, kept for pass B: every candidate is written and only one
+    // within the support advances the count (a branch there is mispredicted at random).
+    let first = kept;
     for &b in nbrs {
         let pb = &prep[b as usize];
         let dx = [pa.x[0] - pb.x[0], pa.x[1] - pb.x[1]];
         let r2 = dx[0] * dx[0] + dx[1] * dx[1];
-        if r2 >= support2 {
-            continue;
-        }
-        // The kernel once per pair: grad_a W_ab = W'(r)/r (x_a - x_b), kept for pass B.
         let (w, g) = ph.kernel.eval_in_support::<WENDLAND>(r2.sqrt());
         pairs[kept] = Kept { b, wg: [w, g] };
-        kept += 1;
+        kept += usize::from(r2 < support2);
+    }
+    let mut own = KinSums::default();
+    for &Kept { b, wg: [w, g] } in &pairs[first..kept] {
+        let pb = &prep[b as usize];
+        let dx = [pa.x[0] - pb.x[0], pa.x[1] - pb.x[1]];
+        let r2 = dx[0] * dx[0] + dx[1] * dx[1];
         // Continuity, L = -sum V_b v_ab (x) grad W, M = -sum V_b x_ab (x) grad W, XSPH.
         let pair = Pair::new(pa, pb, dx, r2, w, g);
         kinematic_terms(ph, pa, pb, &pair, &mut own, &mut sums[b as usize - lo]);
