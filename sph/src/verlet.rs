@@ -155,7 +155,8 @@ fn kinematic_pairs<const WENDLAND: bool>(
     let h = ph.kernel.h();
     let support2 = 4.0 * h * h;
     // The kernel once per pair, kept for pass B: every candidate is written and only one
-    // within the support advances the count (a branch there is mispredicted at random).
+    // within the support advances the count (a branch there is mispredicted at random); a
+    // NaN distance is kept, so that it reaches the sums and the step's finiteness check.
     let first = kept;
     for &b in nbrs {
         let pb = &prep[b as usize];
@@ -163,7 +164,7 @@ fn kinematic_pairs<const WENDLAND: bool>(
         let r2 = dx[0] * dx[0] + dx[1] * dx[1];
         let (w, g) = ph.kernel.eval_in_support::<WENDLAND>(r2.sqrt());
         pairs[kept] = Kept { b, wg: [w, g] };
-        kept += usize::from(r2 < support2);
+        kept += usize::from(r2 < support2 || r2.is_nan());
     }
     let mut own = KinSums::default();
     for &Kept { b, wg: [w, g] } in &pairs[first..kept] {
