@@ -7,7 +7,7 @@ use ecap_compare::dead_metal::{CornerStats, SLOW};
 use ecap_scene::iwahashi1996::{
     alkorta_strain, iwahashi_shear, iwahashi_strain, shear_angle, slip_line_pressure,
 };
-use ecap_scene::{Method, ResolutionName, RunResult, Status};
+use ecap_scene::{Integrator, Method, ResolutionName, RunResult, Status};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
@@ -590,14 +590,21 @@ pub(super) fn markdown(ctx: &Ctx, figs: &Figures, wall_s: f64) -> String {
                 let profile: Vec<String> =
                     shares.iter().map(|(k, v)| format!("{k} {:.0} %", 100.0 * v / sph_s.max(1e-9))).collect();
                 let work: f64 = sph.iter().map(|r| r.cost.points as f64 * r.cost.steps as f64).sum();
-                let budget = 1800.0 - (solve - sph_s);
+                let budget = 1500.0 - (solve - sph_s);
+                let passes = match case.sph_settings(ctx.resolution).integrator {
+                    Integrator::Verlet => {
+                        "in two passes a step (the kinematics, then the forces; the kernel evaluated once) by the Störmer–Verlet integrator"
+                    }
+                    Integrator::PredictorCorrector => "twice per step by the predictor–corrector",
+                    Integrator::KickDriftKick => "once per step by the kick–drift–kick integrator",
+                };
                 let _ = writeln!(
                     md,
                     "The three SPH runs take {:.0} of the {:.0} min ({:.2} M particle-steps/s on average); the \
-                     30-minute goal for the whole reproduction would need {:.1} M particle-steps/s, {:.1}x this \
-                     rate. Where SPH's time goes (stage timers over the three runs): {}. *assembly* is the \
-                     neighbour pair loop (continuity, velocity gradient and correction matrix, momentum with \
-                     viscosity and artificial stress), evaluated twice per step by the predictor–corrector.\n",
+                     25-minute goal for the whole reproduction (issue 13) would need {:.1} M particle-steps/s, \
+                     {:.1}x this rate. Where SPH's time goes (stage timers over the three runs): {}. *assembly* \
+                     is the neighbour pair loop (continuity, velocity gradient and correction matrix, momentum \
+                     with viscosity and artificial stress), evaluated {passes}.\n",
                     sph_s / 60.0,
                     solve / 60.0,
                     rate / 1e6,
