@@ -97,7 +97,7 @@ fn mean_neighbours(x: &[[f64; 2]], radius: f64, dx: f64) -> f64 {
     let stride = (2.0 * std::f64::consts::PI * radius * radius / (dx * dx)).ceil() as usize + 8;
     let mut nl = NeighbourList::new(x.len(), radius, stride);
     nl.rebuild(x).expect("neighbour slots");
-    2.0 * nl.pairs() as f64 / x.len() as f64
+    2.0 * nl.pairs_of(0, x.len()) as f64 / x.len() as f64
 }
 
 /// User plus system CPU seconds of this process, all threads (Linux `/proc/self/stat`, in

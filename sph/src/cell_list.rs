@@ -7,8 +7,8 @@
 //! particles of higher index in the 3 x 3 surrounding cells closer than `radius` into
 //! fixed-stride slots, which are then packed into one contiguous list (the pair passes
 //! stream through it, and padded slots defeat the prefetcher). Every buffer is allocated
-//! once; a rebuild allocates only if the particle cloud spreads over more cells than ever
-//! before.
+//! once; a rebuild allocates only if the particle cloud spreads over more cells, or has
+//! more pairs, than ever before.
 
 use rayon::prelude::*;
 
@@ -73,9 +73,9 @@ impl NeighbourList {
         &self.packed[self.start[a] as usize..self.start[a + 1] as usize]
     }
 
-    /// Number of pairs in the list.
-    pub fn pairs(&self) -> usize {
-        self.packed.len()
+    /// Number of pairs of the particles `lo..end` (each under its lower index).
+    pub fn pairs_of(&self, lo: usize, end: usize) -> usize {
+        (self.start[end] - self.start[lo]) as usize
     }
 
     /// One past the highest particle that the pairs of particles `lo..end` reach (at least `end`).

@@ -117,7 +117,7 @@ pub(crate) fn kinematic_pass(ph: &Physics, nl: &NeighbourList, prep: &[Prep], p:
         |lo, end, _| nl.reach(lo, end),
         |lo, end, sums, c| {
             c.hi = lo + sums.len();
-            let candidates = (lo..end).map(|a| nl.of(a).len()).sum::<usize>();
+            let candidates = nl.pairs_of(lo, end);
             if c.pairs.len() < candidates {
                 c.pairs.resize(candidates, Kept::default());
             }

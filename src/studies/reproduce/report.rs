@@ -11,6 +11,9 @@ use ecap_scene::{Integrator, Method, ResolutionName, RunResult, Status};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
+/// Issue 13's goal for the whole paper-resolution reproduction, s (25 min on 2 cores).
+const REPRODUCTION_GOAL_S: f64 = 1500.0;
+
 fn fig_md(md: &mut String, figs: &Figures, key: &str) {
     for (k, file, cap) in &figs.list {
         if *k == key {
@@ -590,7 +593,7 @@ pub(super) fn markdown(ctx: &Ctx, figs: &Figures, wall_s: f64) -> String {
                 let profile: Vec<String> =
                     shares.iter().map(|(k, v)| format!("{k} {:.0} %", 100.0 * v / sph_s.max(1e-9))).collect();
                 let work: f64 = sph.iter().map(|r| r.cost.points as f64 * r.cost.steps as f64).sum();
-                let budget = 1500.0 - (solve - sph_s);
+                let budget = REPRODUCTION_GOAL_S - (solve - sph_s);
                 let passes = match case.sph_settings(ctx.resolution).integrator {
                     Integrator::Verlet => {
                         "in two passes a step (the kinematics, then the forces; the kernel evaluated once) by the Störmer–Verlet integrator"
@@ -601,13 +604,14 @@ pub(super) fn markdown(ctx: &Ctx, figs: &Figures, wall_s: f64) -> String {
                 let _ = writeln!(
                     md,
                     "The three SPH runs take {:.0} of the {:.0} min ({:.2} M particle-steps/s on average); the \
-                     25-minute goal for the whole reproduction (issue 13) would need {:.1} M particle-steps/s, \
+                     {:.0}-minute goal for the whole reproduction (issue 13) would need {:.1} M particle-steps/s, \
                      {:.1}x this rate. Where SPH's time goes (stage timers over the three runs): {}. *assembly* \
                      is the neighbour pair loop (continuity, velocity gradient and correction matrix, momentum \
                      with viscosity and artificial stress), evaluated {passes}.\n",
                     sph_s / 60.0,
                     solve / 60.0,
                     rate / 1e6,
+                    REPRODUCTION_GOAL_S / 60.0,
                     work / budget.max(1.0) / 1e6,
                     work / budget.max(1.0) / rate,
                     profile.join(", ")
