@@ -5,6 +5,7 @@
 //! `10/(7 pi h²) (2 - q)³/4` for `1 <= q < 2`.
 //! Wendland C2: `W = 7/(4 pi h²) (1 - q/2)⁴ (2q + 1)` for `q < 2`; `q = r/h`.
 
+use crate::lanes::Real;
 use ecap_scene::Kernel;
 
 /// A kernel of fixed smoothing length, evaluated as `W(r)` and `W'(r)/r`.
@@ -72,21 +73,35 @@ impl SmoothingKernel {
     }
 
     /// `(W(r), W'(r)/r)` for `r < 2h`, the kernel kind fixed at compile time (`WENDLAND`
-    /// must match [`SmoothingKernel::is_wendland`]); the hot-loop form of [`SmoothingKernel::eval`].
+    /// must match [`SmoothingKernel::is_wendland`]), for one pair or four ([`Real`]); the
+    /// hot-loop form of [`SmoothingKernel::eval`], with its operations in its order.
     #[inline(always)]
-    pub fn eval_in_support<const WENDLAND: bool>(&self, r: f64) -> (f64, f64) {
+    pub(crate) fn eval_in_support<const WENDLAND: bool, T: Real>(&self, r: T) -> (T, T) {
         let q = r * self.inv_h;
         let n = self.norm;
         let g = n * self.inv_h * self.inv_h;
         if WENDLAND {
-            let t = 1.0 - 0.5 * q;
+            let t = T::splat(1.0) - q * 0.5;
             let t3 = t * t * t;
-            (n * t3 * t * (2.0 * q + 1.0), -5.0 * g * t3)
-        } else if q < 1.0 {
-            (n * (1.0 - 1.5 * q * q + 0.75 * q * q * q), g * (-3.0 + 2.25 * q))
+            (t3 * n * t * (q * 2.0 + 1.0), t3 * (-5.0 * g))
         } else {
-            let t = 2.0 - q;
-            (n * 0.25 * t * t * t, -g * 0.75 * t * t / q)
+            let w = q.if_less(
+                1.0,
+                || (T::splat(1.0) - q * 1.5 * q + q * 0.75 * q * q) * n,
+                || {
+                    let t = T::splat(2.0) - q;
+                    t * (n * 0.25) * t * t
+                },
+            );
+            let dw = q.if_less(
+                1.0,
+                || (q * 2.25 + -3.0) * g,
+                || {
+                    let t = T::splat(2.0) - q;
+                    t * (-g * 0.75) * t / q
+                },
+            );
+            (w, dw)
         }
     }
 
@@ -99,6 +114,7 @@ impl SmoothingKernel {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::lanes::F4;
 
     /// The kernel integrates to one over the plane and its gradient matches a finite difference.
     #[test]
@@ -116,11 +132,21 @@ mod tests {
                 let (_, g) = k.eval(r);
                 assert!((fd - g * r).abs() < 1e-5 * k.value(0.0) / k.h(), "{kind:?} r={r}");
                 let fast = if k.is_wendland() {
-                    k.eval_in_support::<true>(r)
+                    k.eval_in_support::<true, f64>(r)
                 } else {
-                    k.eval_in_support::<false>(r)
+                    k.eval_in_support::<false, f64>(r)
                 };
                 assert_eq!(fast, k.eval(r));
+                let lanes = F4([r, r * 0.5, r * 0.9, r]);
+                let (w4, g4) = if k.is_wendland() {
+                    k.eval_in_support::<true, F4>(lanes)
+                } else {
+                    k.eval_in_support::<false, F4>(lanes)
+                };
+                for l in 0..4 {
+                    let one = k.eval(lanes.0[l]);
+                    assert_eq!((w4.0[l].to_bits(), g4.0[l].to_bits()), (one.0.to_bits(), one.1.to_bits()));
+                }
             }
             assert!((integral - 1.0).abs() < 1e-6, "{kind:?}: {integral}");
             assert_eq!(k.eval(k.support()), (0.0, 0.0));

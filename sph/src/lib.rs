@@ -15,6 +15,7 @@ pub mod gray2001_artificial_stress;
 mod integrator;
 pub mod jaumann;
 pub mod kernel;
+mod lanes;
 pub mod monaghan1992_viscosity;
 mod pair_pass;
 mod rates;

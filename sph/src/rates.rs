@@ -21,10 +21,10 @@ use crate::energy::PairWork;
 use crate::gray2001_artificial_stress::artificial_stress;
 use crate::jaumann::stress_rate;
 use crate::kernel::SmoothingKernel;
+use crate::lanes::Real;
 use crate::monaghan1992_viscosity::viscosity;
 use crate::pair_pass::PairBuffers;
 use crate::state::State;
-use ecap_scene::Vec2;
 use rayon::prelude::*;
 
 /// Per-particle rates of one stage.
@@ -45,22 +45,56 @@ pub(crate) struct Rate {
 
 /// What the pair sums read of a particle, packed in one record (two cache lines) and
 /// refreshed before every stage.
+pub(crate) type Prep = PrepOf<f64>;
+
+/// A particle record ([`Prep`]) of one pair side, or of four ([`Real`]).
 #[derive(Clone, Copy, Debug, Default)]
-pub(crate) struct Prep {
+pub(crate) struct PrepOf<T> {
     /// Position, mm.
-    pub x: Vec2,
+    pub x: [T; 2],
     /// Velocity, mm/s.
-    pub v: Vec2,
+    pub v: [T; 2],
     /// Density, t/mm³.
-    pub rho: f64,
+    pub rho: T,
     /// Mass, t/mm.
-    pub m: f64,
+    pub m: T,
     /// `m/rho`, mm².
-    pub vol: f64,
+    pub vol: T,
     /// `(sigma/rho²) M^-1` (the gradient-corrected stress term), row-major `[xx, xy, yx, yy]`.
-    pub sr: [f64; 4],
+    pub sr: [T; 4],
     /// Artificial stress `[xx, yy, xy]`.
-    pub ra: [f64; 3],
+    pub ra: [T; 3],
+}
+
+impl<T: Real> PrepOf<T> {
+    /// The records `prep[at(k)]` in the lanes `k`.
+    #[inline(always)]
+    pub fn gather(prep: &[Prep], at: impl Fn(usize) -> usize) -> PrepOf<T> {
+        let p = |k: usize| &prep[at(k)];
+        PrepOf {
+            x: [T::from_lanes(|k| p(k).x[0]), T::from_lanes(|k| p(k).x[1])],
+            v: [T::from_lanes(|k| p(k).v[0]), T::from_lanes(|k| p(k).v[1])],
+            rho: T::from_lanes(|k| p(k).rho),
+            m: T::from_lanes(|k| p(k).m),
+            vol: T::from_lanes(|k| p(k).vol),
+            sr: std::array::from_fn(|i| T::from_lanes(|k| p(k).sr[i])),
+            ra: std::array::from_fn(|i| T::from_lanes(|k| p(k).ra[i])),
+        }
+    }
+
+    /// The record `pa` in every lane.
+    #[inline(always)]
+    pub fn splat(pa: &Prep) -> PrepOf<T> {
+        PrepOf {
+            x: pa.x.map(T::splat),
+            v: pa.v.map(T::splat),
+            rho: T::splat(pa.rho),
+            m: T::splat(pa.m),
+            vol: T::splat(pa.vol),
+            sr: pa.sr.map(T::splat),
+            ra: pa.ra.map(T::splat),
+        }
+    }
 }
 
 /// Constants of the pair sums.
@@ -206,68 +240,106 @@ pub(crate) fn pair_pass(
     PairWork::sum(&works, prep, rates)
 }
 
-/// One pair (a, b) within the kernel support, as the pair terms read it.
+/// One pair (a, b) within the kernel support, as the pair terms read it (or four pairs).
 #[derive(Clone, Copy, Debug)]
-pub(crate) struct Pair {
+pub(crate) struct Pair<T> {
     /// `x_a - x_b`, mm.
-    pub dx: Vec2,
+    pub dx: [T; 2],
     /// `|x_a - x_b|²`, mm².
-    pub r2: f64,
+    pub r2: T,
     /// `W_ab`, 1/mm².
-    pub w: f64,
+    pub w: T,
     /// `grad_a W_ab = W'(r)/r (x_a - x_b)`, 1/mm³.
-    pub grad: Vec2,
+    pub grad: [T; 2],
     /// `v_a - v_b`, mm/s.
-    pub dv: Vec2,
+    pub dv: [T; 2],
     /// `W'(r)/r`, 1/mm⁴.
-    pub g: f64,
+    pub g: T,
 }
 
-impl Pair {
+impl<T: Real> Pair<T> {
     /// The pair of records `pa`, `pb` at `dx = x_a - x_b`, `r2 = |dx|²`, with the kernel
     /// value `w` and `g = W'(r)/r`.
     #[inline(always)]
-    pub fn new(pa: &Prep, pb: &Prep, dx: Vec2, r2: f64, w: f64, g: f64) -> Pair {
+    pub fn new(pa: &PrepOf<T>, pb: &PrepOf<T>, dx: [T; 2], r2: T, w: T, g: T) -> Pair<T> {
         Pair { dx, r2, w, grad: [g * dx[0], g * dx[1]], dv: [pa.v[0] - pb.v[0], pa.v[1] - pb.v[1]], g }
     }
 }
 
-/// Adds pair (a, b)'s continuity, velocity-gradient, correction-matrix and XSPH terms to
-/// `own` (a's sums) and `ob` (b's).
+/// One side's kinematic terms of a pair, as its sums take them ([`KinSums::take`]).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct KinTerm<T> {
+    /// Added to `drho`.
+    pub drho: T,
+    /// Subtracted from `l`.
+    pub l: [T; 4],
+    /// Subtracted from `mc`.
+    pub mc: [T; 4],
+    /// Subtracted from a's `xs`, added to b's.
+    pub xs: [T; 2],
+}
+
+impl<T: Real> KinTerm<T> {
+    /// Lane `k`.
+    #[inline(always)]
+    pub fn lane(&self, k: usize) -> KinTerm<f64> {
+        KinTerm {
+            drho: self.drho.lane(k),
+            l: self.l.map(|x| x.lane(k)),
+            mc: self.mc.map(|x| x.lane(k)),
+            xs: self.xs.map(|x| x.lane(k)),
+        }
+    }
+}
+
+impl KinSums {
+    /// Takes one side's term of a pair: `a` for the pair's first particle, else the second
+    /// (the XSPH sum is antisymmetric); the XSPH sum only with `xsph`.
+    #[inline(always)]
+    pub fn take(&mut self, t: &KinTerm<f64>, a: bool, xsph: bool) {
+        self.drho += t.drho;
+        for i in 0..4 {
+            self.l[i] -= t.l[i];
+            self.mc[i] -= t.mc[i];
+        }
+        if xsph {
+            for i in 0..2 {
+                self.xs[i] = if a { self.xs[i] - t.xs[i] } else { self.xs[i] + t.xs[i] };
+            }
+        }
+    }
+}
+
+/// Pair (a, b)'s continuity, velocity-gradient, correction-matrix and XSPH terms, as a's
+/// and b's sums take them ([`KinSums::take`]).
 #[inline(always)]
-#[allow(clippy::needless_range_loop)] // components of a and b side by side
-pub(crate) fn kinematic_terms(
+pub(crate) fn kinematic_terms<T: Real>(
     ph: &Physics,
-    pa: &Prep,
-    pb: &Prep,
-    pair: &Pair,
-    own: &mut KinSums,
-    ob: &mut KinSums,
-) {
+    pa: &PrepOf<T>,
+    pb: &PrepOf<T>,
+    pair: &Pair<T>,
+) -> [KinTerm<T>; 2] {
     let Pair { dx, w, grad, dv, .. } = *pair;
     let (ma, mb, vola, volb) = (pa.m, pb.m, pa.vol, pb.vol);
     // Continuity: drho_a/dt = sum m_b v_ab . grad W (the same sign for b).
     let dvg = dv[0] * grad[0] + dv[1] * grad[1];
-    own.drho += mb * dvg;
-    ob.drho += ma * dvg;
     // Velocity gradient L_ij = -sum (m_b/rho_b) v_ab,i grad_j W, and M likewise
     // (both products change sign twice for b).
     let d = [dv[0] * grad[0], dv[0] * grad[1], dv[1] * grad[0], dv[1] * grad[1]];
     let x = [dx[0] * grad[0], dx[0] * grad[1], dx[1] * grad[0], dx[1] * grad[1]];
-    for i in 0..4 {
-        own.l[i] -= volb * d[i];
-        ob.l[i] -= vola * d[i];
-        own.mc[i] -= volb * x[i];
-        ob.mc[i] -= vola * x[i];
-    }
     // XSPH: sum (m_b/rho_ab) (v_b - v_a) W_ab, antisymmetric.
-    if ph.xsph > 0.0 {
-        let k = w / (0.5 * (pa.rho + pb.rho));
-        for i in 0..2 {
-            own.xs[i] -= mb * k * dv[i];
-            ob.xs[i] += ma * k * dv[i];
+    let xs = |m: T| {
+        if ph.xsph > 0.0 {
+            let k = w / ((pa.rho + pb.rho) * 0.5);
+            [m * k * dv[0], m * k * dv[1]]
+        } else {
+            [T::splat(0.0); 2]
         }
-    }
+    };
+    [
+        KinTerm { drho: mb * dvg, l: d.map(|d| volb * d), mc: x.map(|x| volb * x), xs: xs(mb) },
+        KinTerm { drho: ma * dvg, l: d.map(|d| vola * d), mc: x.map(|x| vola * x), xs: xs(ma) },
+    ]
 }
 
 /// Pair (a, b)'s momentum product `T_ab . grad_a W_ab` with
@@ -276,14 +348,19 @@ pub(crate) fn kinematic_terms(
 /// rates of work the body does on its viscous and artificial-stress parts, over `m_a m_b`
 /// ([`crate::energy`]): `-(T_part . grad_a W_ab) . v_ab`.
 #[inline(always)]
-pub(crate) fn momentum_term(ph: &Physics, pa: &Prep, pb: &Prep, pair: &Pair) -> (Vec2, [f64; 2]) {
+pub(crate) fn momentum_term<T: Real>(
+    ph: &Physics,
+    pa: &PrepOf<T>,
+    pb: &PrepOf<T>,
+    pair: &Pair<T>,
+) -> ([T; 2], [T; 2]) {
     let Pair { dx, r2, w, grad, dv, g } = *pair;
     // Monaghan viscosity and Gray artificial stress.
     let vr = dv[0] * dx[0] + dv[1] * dx[1];
-    let pi = viscosity(vr, r2, ph.kernel.h(), ph.c, 0.5 * (pa.rho + pb.rho), ph.alpha, ph.beta);
+    let pi = viscosity(vr, r2, ph.kernel.h(), ph.c, (pa.rho + pb.rho) * 0.5, ph.alpha, ph.beta);
     let (mut txx, mut txy, mut tyx, mut tyy) =
         (pa.sr[0] + pb.sr[0] - pi, pa.sr[1] + pb.sr[1], pa.sr[2] + pb.sr[2], pa.sr[3] + pb.sr[3] - pi);
-    let mut artificial_stress = 0.0;
+    let mut artificial_stress = T::splat(0.0);
     if ph.eps_as > 0.0 {
         let q = w * ph.inv_w_dx;
         let f = match ph.n_as_int {
@@ -295,10 +372,10 @@ pub(crate) fn momentum_term(ph: &Physics, pa: &Prep, pb: &Prep, pair: &Pair) -> 
             None => q.powf(ph.n_as),
         };
         let r = [pa.ra[0] + pb.ra[0], pa.ra[1] + pb.ra[1], pa.ra[2] + pb.ra[2]];
-        txx += f * r[0];
-        tyy += f * r[1];
-        txy += f * r[2];
-        tyx += f * r[2];
+        txx = txx + f * r[0];
+        tyy = tyy + f * r[1];
+        txy = txy + f * r[2];
+        tyx = tyx + f * r[2];
         artificial_stress =
             -f * ((r[0] * grad[0] + r[2] * grad[1]) * dv[0] + (r[2] * grad[0] + r[1] * grad[1]) * dv[1]);
     }
@@ -336,10 +413,12 @@ fn half_pair_sums<const WENDLAND: bool>(
         if r2 >= support2 {
             continue;
         }
-        let (w, g) = ph.kernel.eval_in_support::<WENDLAND>(r2.sqrt());
+        let (w, g) = ph.kernel.eval_in_support::<WENDLAND, f64>(r2.sqrt());
         let pair = Pair::new(pa, pb, dx, r2, w, g);
         let ob = &mut sums[b - lo];
-        kinematic_terms(ph, pa, pb, &pair, &mut own.kin, &mut ob.kin);
+        let [mine, theirs] = kinematic_terms(ph, pa, pb, &pair);
+        own.kin.take(&mine, true, ph.xsph > 0.0);
+        ob.kin.take(&theirs, false, ph.xsph > 0.0);
         // Momentum: dv_a/dt = sum m_b (sigma_a/rho_a² + sigma_b/rho_b² + ...) . grad W.
         let (tg, w) = momentum_term(ph, pa, pb, &pair);
         for i in 0..2 {
@@ -397,6 +476,7 @@ fn finish(ph: &Physics, pa: &Prep, sa: [f64; 4], sum: Sums) -> Rate {
 mod tests {
     use super::*;
     use ecap_scene::Kernel;
+    use ecap_scene::Vec2;
 
     /// The symmetric pass, over several blocks, reproduces a linear velocity field
     /// `v = G x` exactly (the corrected gradient is exact for it): every particle with an

@@ -33,9 +33,10 @@
 use crate::cell_list::NeighbourList;
 use crate::energy::PairWork;
 use crate::jaumann::stress_rate;
+use crate::lanes::{self, F4, Real, each_lane};
 use crate::pair_pass::PairBuffers;
 use crate::rates::{
-    AccSum, KinSums, Pair, Physics, Prep, Rate, corrected_gradient, kinematic_terms, momentum_term,
+    AccSum, KinSums, Pair, Physics, Prep, PrepOf, Rate, corrected_gradient, kinematic_terms, momentum_term,
     stress_terms,
 };
 use crate::state::State;
@@ -109,6 +110,7 @@ fn record(x: Vec2, v: Vec2, rho: f64, m: f64, old: &Prep) -> Prep {
 /// block's pairs within the kernel support with their kernel values for pass B.
 pub(crate) fn kinematic_pass(ph: &Physics, nl: &NeighbourList, prep: &[Prep], p: &mut Passes) {
     let n = prep.len();
+    let avx2 = lanes::avx2();
     let Passes { kin, cache, .. } = p;
     cache.resize_with(PairBuffers::<KinSums>::blocks_of(n), PairCache::default);
     kin.sweep(
@@ -122,23 +124,59 @@ pub(crate) fn kinematic_pass(ph: &Physics, nl: &NeighbourList, prep: &[Prep], p:
                 c.pairs.resize(candidates, Kept::default());
             }
             c.start.clear();
-            let mut kept = 0;
-            for a in lo..end {
-                c.start.push(kept as u32);
-                kept = if ph.kernel.is_wendland() {
-                    kinematic_pairs::<true>(ph, a, nl.of(a), prep, sums, lo, &mut c.pairs, kept)
-                } else {
-                    kinematic_pairs::<false>(ph, a, nl.of(a), prep, sums, lo, &mut c.pairs, kept)
-                };
+            match (avx2, ph.kernel.is_wendland()) {
+                #[cfg(target_arch = "x86_64")]
+                // SAFETY: `avx2` says this processor has AVX2.
+                (true, true) => unsafe { kinematic_block_avx2::<true>(ph, nl, prep, lo, end, sums, c) },
+                #[cfg(target_arch = "x86_64")]
+                // SAFETY: as above.
+                (true, false) => unsafe { kinematic_block_avx2::<false>(ph, nl, prep, lo, end, sums, c) },
+                (_, true) => kinematic_block::<true>(ph, nl, prep, lo, end, sums, c),
+                (_, false) => kinematic_block::<false>(ph, nl, prep, lo, end, sums, c),
             }
-            c.start.push(kept as u32);
         },
     );
 }
 
-/// Pass A's pairs `(a, b)`, `b > a`, of particle `a`: their kinematic terms added to both
-/// particles' `sums` (indexed from `lo`), the pairs within the support kept in `pairs` from
-/// `kept` on; returns the new count of kept pairs.
+/// [`kinematic_block`] compiled for AVX2: a lane vector is one 256-bit register.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn kinematic_block_avx2<const WENDLAND: bool>(
+    ph: &Physics,
+    nl: &NeighbourList,
+    prep: &[Prep],
+    lo: usize,
+    end: usize,
+    sums: &mut [KinSums],
+    c: &mut PairCache,
+) {
+    kinematic_block::<WENDLAND>(ph, nl, prep, lo, end, sums, c);
+}
+
+/// Pass A over the particles `lo..end` of one block: their pairs' kinematic terms added to
+/// `sums` (indexed from `lo`), the pairs within the support kept in `c`.
+#[inline(always)]
+fn kinematic_block<const WENDLAND: bool>(
+    ph: &Physics,
+    nl: &NeighbourList,
+    prep: &[Prep],
+    lo: usize,
+    end: usize,
+    sums: &mut [KinSums],
+    c: &mut PairCache,
+) {
+    let mut kept = 0;
+    for a in lo..end {
+        c.start.push(kept as u32);
+        kept = kinematic_pairs::<WENDLAND>(ph, a, nl.of(a), prep, sums, lo, &mut c.pairs, kept);
+    }
+    c.start.push(kept as u32);
+}
+
+/// Pass A's pairs `(a, b)`, `b > a`, of particle `a`, four at a time and the rest one by
+/// one: their kinematic terms added to both particles' `sums` (indexed from `lo`), the
+/// pairs within the support kept in `pairs` from `kept` on; returns the new count of kept
+/// pairs.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn kinematic_pairs<const WENDLAND: bool>(
@@ -152,31 +190,77 @@ fn kinematic_pairs<const WENDLAND: bool>(
     mut kept: usize,
 ) -> usize {
     let pa = &prep[a];
-    let h = ph.kernel.h();
-    let support2 = 4.0 * h * h;
-    // The kernel once per pair, kept for pass B: every candidate is written and only one
-    // within the support advances the count (a branch there is mispredicted at random); a
-    // NaN distance is kept, so that it reaches the sums and the step's finiteness check.
     let first = kept;
-    for &b in nbrs {
-        let pb = &prep[b as usize];
-        let dx = [pa.x[0] - pb.x[0], pa.x[1] - pb.x[1]];
-        let r2 = dx[0] * dx[0] + dx[1] * dx[1];
-        let (w, g) = ph.kernel.eval_in_support::<WENDLAND>(r2.sqrt());
-        pairs[kept] = Kept { b, wg: [w, g] };
-        kept += usize::from(r2 < support2 || r2.is_nan());
+    let mut four = nbrs.chunks_exact(4);
+    for bs in &mut four {
+        kept = kernel_lanes::<WENDLAND, F4>(ph, &PrepOf::splat(pa), bs, prep, pairs, kept);
+    }
+    for bs in four.remainder().chunks(1) {
+        kept = kernel_lanes::<WENDLAND, f64>(ph, pa, bs, prep, pairs, kept);
     }
     let mut own = KinSums::default();
-    for &Kept { b, wg: [w, g] } in &pairs[first..kept] {
-        let pb = &prep[b as usize];
-        let dx = [pa.x[0] - pb.x[0], pa.x[1] - pb.x[1]];
-        let r2 = dx[0] * dx[0] + dx[1] * dx[1];
-        // Continuity, L = -sum V_b v_ab (x) grad W, M = -sum V_b x_ab (x) grad W, XSPH.
-        let pair = Pair::new(pa, pb, dx, r2, w, g);
-        kinematic_terms(ph, pa, pb, &pair, &mut own, &mut sums[b as usize - lo]);
+    let mut four = pairs[first..kept].chunks_exact(4);
+    for ks in &mut four {
+        kinematic_lanes::<F4>(ph, &PrepOf::splat(pa), ks, prep, &mut own, sums, lo);
+    }
+    for ks in four.remainder().chunks(1) {
+        kinematic_lanes::<f64>(ph, pa, ks, prep, &mut own, sums, lo);
     }
     sums[a - lo] += own;
     kept
+}
+
+/// The kernel of the candidate pairs `(a, b)`, `b` in `bs` (one a lane): every candidate
+/// is written to `pairs` from `kept` on and only one within the support advances the count
+/// (a branch there is mispredicted at random); a NaN distance is kept, so that it reaches
+/// the sums and the step's finiteness check. Returns the new count.
+#[inline(always)]
+fn kernel_lanes<const WENDLAND: bool, T: Real>(
+    ph: &Physics,
+    pa: &PrepOf<T>,
+    bs: &[u32],
+    prep: &[Prep],
+    pairs: &mut [Kept],
+    mut kept: usize,
+) -> usize {
+    let h = ph.kernel.h();
+    let support2 = 4.0 * h * h;
+    let xb = |i| T::from_lanes(|k| prep[bs[k] as usize].x[i]);
+    let dx = [pa.x[0] - xb(0), pa.x[1] - xb(1)];
+    let r2 = dx[0] * dx[0] + dx[1] * dx[1];
+    let (w, g) = ph.kernel.eval_in_support::<WENDLAND, T>(r2.sqrt());
+    each_lane!(T, k => {
+        pairs[kept] = Kept { b: bs[k], wg: [w.lane(k), g.lane(k)] };
+        let r2 = r2.lane(k);
+        kept += usize::from(r2 < support2 || r2.is_nan());
+    });
+    kept
+}
+
+/// The kinematic terms of the kept pairs `ks` of particle `a` (one a lane), added to a's
+/// sums `own` and to each b's in `sums` (indexed from `lo`), pair by pair in order.
+#[inline(always)]
+fn kinematic_lanes<T: Real>(
+    ph: &Physics,
+    pa: &PrepOf<T>,
+    ks: &[Kept],
+    prep: &[Prep],
+    own: &mut KinSums,
+    sums: &mut [KinSums],
+    lo: usize,
+) {
+    let pb = PrepOf::<T>::gather(prep, |k| ks[k].b as usize);
+    let (w, g) = (T::from_lanes(|k| ks[k].wg[0]), T::from_lanes(|k| ks[k].wg[1]));
+    let dx = [pa.x[0] - pb.x[0], pa.x[1] - pb.x[1]];
+    let r2 = dx[0] * dx[0] + dx[1] * dx[1];
+    // Continuity, L = -sum V_b v_ab (x) grad W, M = -sum V_b x_ab (x) grad W, XSPH.
+    let pair = Pair::new(pa, &pb, dx, r2, w, g);
+    let [mine, theirs] = kinematic_terms(ph, pa, &pb, &pair);
+    let xsph = ph.xsph > 0.0;
+    each_lane!(T, k => {
+        own.take(&mine.lane(k), true, xsph);
+        sums[ks[k].b as usize - lo].take(&theirs.lane(k), false, xsph);
+    });
 }
 
 /// Step 3, the update of every particle from pass A's sums (`dt = None`: the rates of the
@@ -237,36 +321,24 @@ pub(crate) fn update(
 /// work on the pair terms (summed block by block, in block order).
 pub(crate) fn force_pass(ph: &Physics, prep: &[Prep], p: &mut Passes, rates: &mut [Rate]) -> PairWork {
     let n = prep.len();
+    let avx2 = lanes::avx2();
     let Passes { acc, cache, .. } = p;
     acc.sweep(
         n,
         cache,
         |_, _, c| c.hi,
         |lo, end, sums, c| {
-            let mut work = PairWork::default();
-            for a in lo..end {
-                let pa = &prep[a];
-                let mut own = AccSum::default();
-                let mut own_work = [0.0; 2];
-                for &Kept { b, wg: [w, g] } in
-                    &c.pairs[c.start[a - lo] as usize..c.start[a - lo + 1] as usize]
-                {
-                    let b = b as usize;
-                    let pb = &prep[b];
-                    let dx = [pa.x[0] - pb.x[0], pa.x[1] - pb.x[1]];
-                    let r2 = dx[0] * dx[0] + dx[1] * dx[1];
-                    let pair = Pair::new(pa, pb, dx, r2, w, g);
-                    // Momentum: dv_a/dt = sum m_b T_ab . grad_a W_ab; b gets -m_a times it.
-                    let (tg, w) = momentum_term(ph, pa, pb, &pair);
-                    let ob = &mut sums[b - lo];
-                    own.0 = [own.0[0] + pb.m * tg[0], own.0[1] + pb.m * tg[1]];
-                    ob.0 = [ob.0[0] - pa.m * tg[0], ob.0[1] - pa.m * tg[1]];
-                    own_work = [own_work[0] + pb.m * w[0], own_work[1] + pb.m * w[1]];
+            c.work = if avx2 {
+                #[cfg(target_arch = "x86_64")]
+                // SAFETY: `avx2` says this processor has AVX2.
+                unsafe {
+                    force_block_avx2(ph, prep, lo, end, sums, c)
                 }
-                work += PairWork::of(own_work, pa.m);
-                sums[a - lo] += own;
-            }
-            c.work = work;
+                #[cfg(not(target_arch = "x86_64"))]
+                unreachable!("AVX2 is x86-64's")
+            } else {
+                force_block(ph, prep, lo, end, sums, c)
+            };
         },
     );
     let acc = &*acc;
@@ -275,6 +347,83 @@ pub(crate) fn force_pass(ph: &Physics, prep: &[Prep], p: &mut Passes, rates: &mu
     });
     let blocks: Vec<PairWork> = cache.iter().map(|c| c.work).collect();
     PairWork::sum(&blocks, prep, rates)
+}
+
+/// [`force_block`] compiled for AVX2: a lane vector is one 256-bit register.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn force_block_avx2(
+    ph: &Physics,
+    prep: &[Prep],
+    lo: usize,
+    end: usize,
+    sums: &mut [AccSum],
+    c: &PairCache,
+) -> PairWork {
+    force_block(ph, prep, lo, end, sums, c)
+}
+
+/// Pass B over the particles `lo..end` of one block and the pairs pass A kept in `c`:
+/// their momentum terms added to `sums` (indexed from `lo`); returns the rates of work.
+#[inline(always)]
+fn force_block(
+    ph: &Physics,
+    prep: &[Prep],
+    lo: usize,
+    end: usize,
+    sums: &mut [AccSum],
+    c: &PairCache,
+) -> PairWork {
+    let mut work = PairWork::default();
+    for a in lo..end {
+        let pa = &prep[a];
+        let mut own = AccSum::default();
+        let mut own_work = [0.0; 2];
+        let ks = &c.pairs[c.start[a - lo] as usize..c.start[a - lo + 1] as usize];
+        let mut four = ks.chunks_exact(4);
+        for ks in &mut four {
+            momentum_lanes::<F4>(ph, &PrepOf::splat(pa), ks, prep, &mut own, &mut own_work, sums, lo);
+        }
+        for ks in four.remainder().chunks(1) {
+            momentum_lanes::<f64>(ph, pa, ks, prep, &mut own, &mut own_work, sums, lo);
+        }
+        work += PairWork::of(own_work, pa.m);
+        sums[a - lo] += own;
+    }
+    work
+}
+
+/// The momentum terms of the kept pairs `ks` of particle `a` (one a lane), added to a's sum
+/// `own`, each b's in `sums` (indexed from `lo`) and a's rates of work `own_work`, pair by
+/// pair in order.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn momentum_lanes<T: Real>(
+    ph: &Physics,
+    pa: &PrepOf<T>,
+    ks: &[Kept],
+    prep: &[Prep],
+    own: &mut AccSum,
+    own_work: &mut [f64; 2],
+    sums: &mut [AccSum],
+    lo: usize,
+) {
+    let pb = PrepOf::<T>::gather(prep, |k| ks[k].b as usize);
+    let (w, g) = (T::from_lanes(|k| ks[k].wg[0]), T::from_lanes(|k| ks[k].wg[1]));
+    let dx = [pa.x[0] - pb.x[0], pa.x[1] - pb.x[1]];
+    let r2 = dx[0] * dx[0] + dx[1] * dx[1];
+    let pair = Pair::new(pa, &pb, dx, r2, w, g);
+    // Momentum: dv_a/dt = sum m_b T_ab . grad_a W_ab; b gets -m_a times it.
+    let (tg, w) = momentum_term(ph, pa, &pb, &pair);
+    let gain = [pb.m * tg[0], pb.m * tg[1]];
+    let loss = [pa.m * tg[0], pa.m * tg[1]];
+    let done = [pb.m * w[0], pb.m * w[1]];
+    each_lane!(T, k => {
+        own.0 = [own.0[0] + gain[0].lane(k), own.0[1] + gain[1].lane(k)];
+        let ob = &mut sums[ks[k].b as usize - lo];
+        ob.0 = [ob.0[0] - loss[0].lane(k), ob.0[1] - loss[1].lane(k)];
+        *own_work = [own_work[0] + done[0].lane(k), own_work[1] + done[1].lane(k)];
+    });
 }
 
 /// Step 5 for every particle: the kick `v_{n+1} = v_{n+1/2} + dt/2 a_{n+1}`.

@@ -1,0 +1,233 @@
+//! Four neighbour pairs at a time: [`F4`], four `f64` lanes with lane-wise IEEE
+//! arithmetic, and [`Real`], what the pair terms need of a number, for `f64` and `F4`.
+//!
+//! The pair terms are written once, generic over [`Real`]; the pair loops run them on four
+//! pairs at a time and on the remainder one by one. Each lane does exactly the scalar
+//! operations in the scalar order (no fused multiply–add, no reassociation; `+ - * /` and
+//! `sqrt` are correctly rounded in both), so the lane loops are bitwise the scalar loops,
+//! and the sums still add the pairs one by one. Compiled with AVX2 ([`avx2`]) a lane
+//! vector is one 256-bit register; otherwise two 128-bit ones.
+
+use std::ops::{Add, Div, Mul, Neg, Sub};
+
+/// Four `f64` lanes.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[repr(C, align(32))]
+pub(crate) struct F4(pub [f64; 4]);
+
+/// A number the pair terms compute with: `f64`, or four of them in [`F4`].
+pub(crate) trait Real:
+    Copy
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
+    + Mul<f64, Output = Self>
+    + Add<f64, Output = Self>
+{
+    /// The number of lanes.
+    const LANES: usize;
+    /// The lanes `f(0), f(1), …`.
+    fn from_lanes(f: impl FnMut(usize) -> f64) -> Self;
+    /// Lane `k`.
+    fn lane(self, k: usize) -> f64;
+    /// Every lane `x`.
+    fn splat(x: f64) -> Self;
+    /// The square root, lane by lane.
+    fn sqrt(self) -> Self;
+    /// `x^n` by [`f64::powi`], lane by lane.
+    fn powi(self, n: i32) -> Self;
+    /// `x^p` by [`f64::powf`], lane by lane.
+    fn powf(self, p: f64) -> Self;
+    /// Lane by lane `if self < bound { below() } else { above() }`; the lanes evaluate both.
+    fn if_less(self, bound: f64, below: impl Fn() -> Self, above: impl Fn() -> Self) -> Self;
+    /// Lane by lane `if self >= 0 { 0 } else { other }`, without a branch.
+    fn zero_if_nonnegative(self, other: Self) -> Self;
+}
+
+impl Real for f64 {
+    const LANES: usize = 1;
+    #[inline(always)]
+    fn from_lanes(mut f: impl FnMut(usize) -> f64) -> f64 {
+        f(0)
+    }
+    #[inline(always)]
+    fn lane(self, _: usize) -> f64 {
+        self
+    }
+    #[inline(always)]
+    fn splat(x: f64) -> f64 {
+        x
+    }
+    #[inline(always)]
+    fn sqrt(self) -> f64 {
+        f64::sqrt(self)
+    }
+    #[inline(always)]
+    fn powi(self, n: i32) -> f64 {
+        f64::powi(self, n)
+    }
+    #[inline(always)]
+    fn powf(self, p: f64) -> f64 {
+        f64::powf(self, p)
+    }
+    #[inline(always)]
+    fn if_less(self, bound: f64, below: impl Fn() -> f64, above: impl Fn() -> f64) -> f64 {
+        if self < bound { below() } else { above() }
+    }
+    #[inline(always)]
+    fn zero_if_nonnegative(self, other: f64) -> f64 {
+        // A select, not a branch: the sign of the pair loops' operand alternates at random.
+        std::hint::select_unpredictable(self >= 0.0, 0.0, other)
+    }
+}
+
+impl F4 {
+    #[inline(always)]
+    fn map(self, f: impl Fn(f64) -> f64) -> F4 {
+        F4(self.0.map(f))
+    }
+
+    #[inline(always)]
+    fn zip(self, o: F4, f: impl Fn(f64, f64) -> f64) -> F4 {
+        F4(std::array::from_fn(|k| f(self.0[k], o.0[k])))
+    }
+}
+
+impl Real for F4 {
+    const LANES: usize = 4;
+    #[inline(always)]
+    fn from_lanes(f: impl FnMut(usize) -> f64) -> F4 {
+        F4(std::array::from_fn(f))
+    }
+    #[inline(always)]
+    fn lane(self, k: usize) -> f64 {
+        self.0[k]
+    }
+    #[inline(always)]
+    fn splat(x: f64) -> F4 {
+        F4([x; 4])
+    }
+    #[inline(always)]
+    fn sqrt(self) -> F4 {
+        self.map(f64::sqrt)
+    }
+    #[inline(always)]
+    fn powi(self, n: i32) -> F4 {
+        self.map(|x| x.powi(n))
+    }
+    #[inline(always)]
+    fn powf(self, p: f64) -> F4 {
+        self.map(|x| x.powf(p))
+    }
+    #[inline(always)]
+    fn if_less(self, bound: f64, below: impl Fn() -> F4, above: impl Fn() -> F4) -> F4 {
+        let (b, a) = (below(), above());
+        F4(std::array::from_fn(|k| if self.0[k] < bound { b.0[k] } else { a.0[k] }))
+    }
+    #[inline(always)]
+    fn zero_if_nonnegative(self, other: F4) -> F4 {
+        F4(std::array::from_fn(|k| if self.0[k] >= 0.0 { 0.0 } else { other.0[k] }))
+    }
+}
+
+macro_rules! lane_ops {
+    ($($tr:ident $f:ident $op:tt),*) => {$(
+        impl $tr for F4 {
+            type Output = F4;
+            #[inline(always)]
+            fn $f(self, o: F4) -> F4 {
+                self.zip(o, |a, b| a $op b)
+            }
+        }
+        impl $tr<f64> for F4 {
+            type Output = F4;
+            #[inline(always)]
+            fn $f(self, o: f64) -> F4 {
+                self.map(|a| a $op o)
+            }
+        }
+    )*};
+}
+lane_ops!(Add add +, Sub sub -, Mul mul *, Div div /);
+
+impl Neg for F4 {
+    type Output = F4;
+    #[inline(always)]
+    fn neg(self) -> F4 {
+        self.map(|a| -a)
+    }
+}
+
+/// `body` for every lane `k` of the [`Real`] type `T` in order, unrolled (a closure called
+/// four times is not always inlined).
+macro_rules! each_lane {
+    ($t:ty, $k:ident => $body:block) => {{
+        {
+            let $k = 0usize;
+            $body
+        }
+        if <$t as $crate::lanes::Real>::LANES == 4 {
+            {
+                let $k = 1usize;
+                $body
+            }
+            {
+                let $k = 2usize;
+                $body
+            }
+            {
+                let $k = 3usize;
+                $body
+            }
+        }
+    }};
+}
+pub(crate) use each_lane;
+
+/// Whether this processor runs the AVX2 build of the lane loops (checked once, cached).
+#[inline]
+pub(crate) fn avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every lane computes what `f64` computes, bit for bit, also at the edges (zero,
+    /// subnormal, huge, NaN), for each operation the pair terms use.
+    #[test]
+    fn lanes_are_the_scalar_operations() {
+        let xs = [0.0, -0.0, 1e-310, 3.7, -2.25, 1e300, f64::NAN, 0.1, 1.0, 2.0 - 1e-16, -7.5e-3, 6.0];
+        for w in xs.windows(4) {
+            let a = F4([w[0], w[1], w[2], w[3]]);
+            let b = F4([w[3], w[0], w[2], w[1]]);
+            let same = |v: F4, f: &dyn Fn(f64, f64) -> f64| {
+                for k in 0..4 {
+                    assert_eq!(v.0[k].to_bits(), f(a.0[k], b.0[k]).to_bits(), "lane {k} of {a:?}, {b:?}");
+                }
+            };
+            same(a + b, &|x, y| x + y);
+            same(a - b, &|x, y| x - y);
+            same(a * b, &|x, y| x * y);
+            same(a / b, &|x, y| x / y);
+            same(a * 0.3, &|x, _| x * 0.3);
+            same(a + 0.3, &|x, _| x + 0.3);
+            same(-a, &|x, _| -x);
+            same(Real::sqrt(a), &|x, _| x.sqrt());
+            same(Real::powi(a, 3), &|x, _| x.powi(3));
+            same(Real::powf(a, 2.5), &|x, _| x.powf(2.5));
+            same(a.if_less(1.0, || a * 2.0, || b / a), &|x, y| x.if_less(1.0, || x * 2.0, || y / x));
+            same(a.zero_if_nonnegative(b), &|x, y| x.zero_if_nonnegative(y));
+        }
+    }
+}
