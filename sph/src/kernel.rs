@@ -114,7 +114,23 @@ impl SmoothingKernel {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::lanes::F4;
+
+    /// The kernel of four distances `r` in lanes, bitwise [`SmoothingKernel::eval`] of each.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn lanes_match(k: &SmoothingKernel, r: [f64; 4]) {
+        use crate::lanes::F4;
+        let lanes = F4::from_lanes(|l| r[l]);
+        let (w4, g4) = if k.is_wendland() {
+            k.eval_in_support::<true, F4>(lanes)
+        } else {
+            k.eval_in_support::<false, F4>(lanes)
+        };
+        for l in 0..4 {
+            let one = k.eval(r[l]);
+            assert_eq!((w4.lane(l).to_bits(), g4.lane(l).to_bits()), (one.0.to_bits(), one.1.to_bits()));
+        }
+    }
 
     /// The kernel integrates to one over the plane and its gradient matches a finite difference.
     #[test]
@@ -137,15 +153,11 @@ mod tests {
                     k.eval_in_support::<false, f64>(r)
                 };
                 assert_eq!(fast, k.eval(r));
-                let lanes = F4([r, r * 0.5, r * 0.9, r]);
-                let (w4, g4) = if k.is_wendland() {
-                    k.eval_in_support::<true, F4>(lanes)
-                } else {
-                    k.eval_in_support::<false, F4>(lanes)
-                };
-                for l in 0..4 {
-                    let one = k.eval(lanes.0[l]);
-                    assert_eq!((w4.0[l].to_bits(), g4.0[l].to_bits()), (one.0.to_bits(), one.1.to_bits()));
+                #[cfg(target_arch = "x86_64")]
+                // SAFETY: the processor has AVX2 (asserted).
+                unsafe {
+                    assert!(crate::lanes::avx2());
+                    lanes_match(&k, [r, r * 0.5, r * 0.9, r]);
                 }
             }
             assert!((integral - 1.0).abs() < 1e-6, "{kind:?}: {integral}");

@@ -1,19 +1,14 @@
-//! Four neighbour pairs at a time: [`F4`], four `f64` lanes with lane-wise IEEE
-//! arithmetic, and [`Real`], what the pair terms need of a number, for `f64` and `F4`.
+//! Four neighbour pairs at a time: `F4`, four `f64` lanes in one AVX register, and
+//! [`Real`], what the pair terms need of a number, for `f64` and `F4`.
 //!
-//! The pair terms are written once, generic over [`Real`]; the pair loops run them on four
-//! pairs at a time and on the remainder one by one. Each lane does exactly the scalar
-//! operations in the scalar order (no fused multiply–add, no reassociation; `+ - * /` and
-//! `sqrt` are correctly rounded in both), so the lane loops are bitwise the scalar loops,
-//! and the sums still add the pairs one by one. Compiled with AVX2 ([`avx2`]) a lane
-//! vector is one 256-bit register; otherwise two 128-bit ones.
+//! The pair terms are written once, generic over [`Real`]. On a processor with AVX2
+//! ([`avx2`]) the pair loops run them on four pairs at a time and on the remainder one by
+//! one; elsewhere one by one. Each lane does exactly the scalar operations in the scalar
+//! order (no fused multiply–add, no reassociation; `+ - * /` and `sqrt` are correctly
+//! rounded in both), and the sums still take the pairs one by one, so the results are
+//! bitwise the same on either path.
 
 use std::ops::{Add, Div, Mul, Neg, Sub};
-
-/// Four `f64` lanes.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-#[repr(C, align(32))]
-pub(crate) struct F4(pub [f64; 4]);
 
 /// A number the pair terms compute with: `f64`, or four of them in [`F4`].
 pub(crate) trait Real:
@@ -83,80 +78,104 @@ impl Real for f64 {
     }
 }
 
-impl F4 {
-    #[inline(always)]
-    fn map(self, f: impl Fn(f64) -> f64) -> F4 {
-        F4(self.0.map(f))
-    }
+#[cfg(target_arch = "x86_64")]
+pub(crate) use avx::F4;
 
-    #[inline(always)]
-    fn zip(self, o: F4, f: impl Fn(f64, f64) -> f64) -> F4 {
-        F4(std::array::from_fn(|k| f(self.0[k], o.0[k])))
-    }
-}
+#[cfg(target_arch = "x86_64")]
+mod avx {
+    use super::Real;
+    use std::arch::x86_64::*;
+    use std::ops::{Add, Div, Mul, Neg, Sub};
 
-impl Real for F4 {
-    const LANES: usize = 4;
-    #[inline(always)]
-    fn from_lanes(f: impl FnMut(usize) -> f64) -> F4 {
-        F4(std::array::from_fn(f))
-    }
-    #[inline(always)]
-    fn lane(self, k: usize) -> f64 {
-        self.0[k]
-    }
-    #[inline(always)]
-    fn splat(x: f64) -> F4 {
-        F4([x; 4])
-    }
-    #[inline(always)]
-    fn sqrt(self) -> F4 {
-        self.map(f64::sqrt)
-    }
-    #[inline(always)]
-    fn powi(self, n: i32) -> F4 {
-        self.map(|x| x.powi(n))
-    }
-    #[inline(always)]
-    fn powf(self, p: f64) -> F4 {
-        self.map(|x| x.powf(p))
-    }
-    #[inline(always)]
-    fn if_less(self, bound: f64, below: impl Fn() -> F4, above: impl Fn() -> F4) -> F4 {
-        let (b, a) = (below(), above());
-        F4(std::array::from_fn(|k| if self.0[k] < bound { b.0[k] } else { a.0[k] }))
-    }
-    #[inline(always)]
-    fn zero_if_nonnegative(self, other: F4) -> F4 {
-        F4(std::array::from_fn(|k| if self.0[k] >= 0.0 { 0.0 } else { other.0[k] }))
-    }
-}
+    /// Four `f64` lanes in one AVX register. Only for code compiled with AVX2
+    /// (`#[target_feature(enable = "avx2")]`, called when [`super::avx2`] holds), into
+    /// which its operations inline as single instructions.
+    #[derive(Clone, Copy, Debug)]
+    pub(crate) struct F4(pub __m256d);
 
-macro_rules! lane_ops {
-    ($($tr:ident $f:ident $op:tt),*) => {$(
-        impl $tr for F4 {
-            type Output = F4;
-            #[inline(always)]
-            fn $f(self, o: F4) -> F4 {
-                self.zip(o, |a, b| a $op b)
-            }
+    impl F4 {
+        #[inline(always)]
+        fn lanes(self) -> [f64; 4] {
+            // SAFETY: `__m256d` and `[f64; 4]` have the same size, any bits are valid.
+            unsafe { std::mem::transmute::<__m256d, [f64; 4]>(self.0) }
         }
-        impl $tr<f64> for F4 {
-            type Output = F4;
-            #[inline(always)]
-            fn $f(self, o: f64) -> F4 {
-                self.map(|a| a $op o)
-            }
-        }
-    )*};
-}
-lane_ops!(Add add +, Sub sub -, Mul mul *, Div div /);
 
-impl Neg for F4 {
-    type Output = F4;
-    #[inline(always)]
-    fn neg(self) -> F4 {
-        self.map(|a| -a)
+        #[inline(always)]
+        fn of(a: [f64; 4]) -> F4 {
+            // SAFETY: as above.
+            F4(unsafe { std::mem::transmute::<[f64; 4], __m256d>(a) })
+        }
+    }
+
+    // SAFETY (every `unsafe` below): AVX intrinsics, reached only from code compiled with
+    // AVX2 on a processor that has it (see the type's doc).
+    impl Real for F4 {
+        const LANES: usize = 4;
+        #[inline(always)]
+        fn from_lanes(f: impl FnMut(usize) -> f64) -> F4 {
+            F4::of(std::array::from_fn(f))
+        }
+        #[inline(always)]
+        fn lane(self, k: usize) -> f64 {
+            self.lanes()[k]
+        }
+        #[inline(always)]
+        fn splat(x: f64) -> F4 {
+            F4(unsafe { _mm256_set1_pd(x) })
+        }
+        #[inline(always)]
+        fn sqrt(self) -> F4 {
+            F4(unsafe { _mm256_sqrt_pd(self.0) })
+        }
+        #[inline(always)]
+        fn powi(self, n: i32) -> F4 {
+            F4::of(self.lanes().map(|x| x.powi(n)))
+        }
+        #[inline(always)]
+        fn powf(self, p: f64) -> F4 {
+            F4::of(self.lanes().map(|x| x.powf(p)))
+        }
+        #[inline(always)]
+        fn if_less(self, bound: f64, below: impl Fn() -> F4, above: impl Fn() -> F4) -> F4 {
+            // Ordered compare: a NaN lane is not below, as in `f64`.
+            let m = unsafe { _mm256_cmp_pd::<_CMP_LT_OQ>(self.0, _mm256_set1_pd(bound)) };
+            F4(unsafe { _mm256_blendv_pd(above().0, below().0, m) })
+        }
+        #[inline(always)]
+        fn zero_if_nonnegative(self, other: F4) -> F4 {
+            let zero = unsafe { _mm256_setzero_pd() };
+            let m = unsafe { _mm256_cmp_pd::<_CMP_GE_OQ>(self.0, zero) };
+            F4(unsafe { _mm256_blendv_pd(other.0, zero, m) })
+        }
+    }
+
+    macro_rules! lane_ops {
+        ($($tr:ident $f:ident $op:ident),*) => {$(
+            impl $tr for F4 {
+                type Output = F4;
+                #[inline(always)]
+                fn $f(self, o: F4) -> F4 {
+                    F4(unsafe { $op(self.0, o.0) })
+                }
+            }
+            impl $tr<f64> for F4 {
+                type Output = F4;
+                #[inline(always)]
+                fn $f(self, o: f64) -> F4 {
+                    F4(unsafe { $op(self.0, _mm256_set1_pd(o)) })
+                }
+            }
+        )*};
+    }
+    lane_ops!(Add add _mm256_add_pd, Sub sub _mm256_sub_pd, Mul mul _mm256_mul_pd, Div div _mm256_div_pd);
+
+    impl Neg for F4 {
+        type Output = F4;
+        #[inline(always)]
+        fn neg(self) -> F4 {
+            // The sign bit flipped, as `f64` negation does.
+            F4(unsafe { _mm256_xor_pd(self.0, _mm256_set1_pd(-0.0)) })
+        }
     }
 }
 
@@ -206,14 +225,24 @@ mod tests {
     /// Every lane computes what `f64` computes, bit for bit, also at the edges (zero,
     /// subnormal, huge, NaN), for each operation the pair terms use.
     #[test]
+    #[cfg(target_arch = "x86_64")]
     fn lanes_are_the_scalar_operations() {
+        assert!(avx2(), "the lane path is tested on a processor with AVX2");
+        // SAFETY: the processor has AVX2.
+        unsafe { lanes_are_the_scalar_operations_avx2() }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn lanes_are_the_scalar_operations_avx2() {
         let xs = [0.0, -0.0, 1e-310, 3.7, -2.25, 1e300, f64::NAN, 0.1, 1.0, 2.0 - 1e-16, -7.5e-3, 6.0];
         for w in xs.windows(4) {
-            let a = F4([w[0], w[1], w[2], w[3]]);
-            let b = F4([w[3], w[0], w[2], w[1]]);
+            let a = F4::from_lanes(|k| w[k]);
+            let b = F4::from_lanes(|k| w[[3, 0, 2, 1][k]]);
             let same = |v: F4, f: &dyn Fn(f64, f64) -> f64| {
                 for k in 0..4 {
-                    assert_eq!(v.0[k].to_bits(), f(a.0[k], b.0[k]).to_bits(), "lane {k} of {a:?}, {b:?}");
+                    let want = f(a.lane(k), b.lane(k));
+                    assert_eq!(v.lane(k).to_bits(), want.to_bits(), "lane {k} of {a:?}, {b:?}");
                 }
             };
             same(a + b, &|x, y| x + y);

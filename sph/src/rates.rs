@@ -328,17 +328,15 @@ pub(crate) fn kinematic_terms<T: Real>(
     let d = [dv[0] * grad[0], dv[0] * grad[1], dv[1] * grad[0], dv[1] * grad[1]];
     let x = [dx[0] * grad[0], dx[0] * grad[1], dx[1] * grad[0], dx[1] * grad[1]];
     // XSPH: sum (m_b/rho_ab) (v_b - v_a) W_ab, antisymmetric.
-    let xs = |m: T| {
-        if ph.xsph > 0.0 {
-            let k = w / ((pa.rho + pb.rho) * 0.5);
-            [m * k * dv[0], m * k * dv[1]]
-        } else {
-            [T::splat(0.0); 2]
-        }
-    };
+    let (mut xsa, mut xsb) = ([T::splat(0.0); 2], [T::splat(0.0); 2]);
+    if ph.xsph > 0.0 {
+        let k = w / ((pa.rho + pb.rho) * 0.5);
+        xsa = [mb * k * dv[0], mb * k * dv[1]];
+        xsb = [ma * k * dv[0], ma * k * dv[1]];
+    }
     [
-        KinTerm { drho: mb * dvg, l: d.map(|d| volb * d), mc: x.map(|x| volb * x), xs: xs(mb) },
-        KinTerm { drho: ma * dvg, l: d.map(|d| vola * d), mc: x.map(|x| vola * x), xs: xs(ma) },
+        KinTerm { drho: mb * dvg, l: d.map(|d| volb * d), mc: x.map(|x| volb * x), xs: xsa },
+        KinTerm { drho: ma * dvg, l: d.map(|d| vola * d), mc: x.map(|x| vola * x), xs: xsb },
     ]
 }
 

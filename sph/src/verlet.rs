@@ -33,7 +33,9 @@
 use crate::cell_list::NeighbourList;
 use crate::energy::PairWork;
 use crate::jaumann::stress_rate;
-use crate::lanes::{self, F4, Real, each_lane};
+#[cfg(target_arch = "x86_64")]
+use crate::lanes::F4;
+use crate::lanes::{self, Real, each_lane};
 use crate::pair_pass::PairBuffers;
 use crate::rates::{
     AccSum, KinSums, Pair, Physics, Prep, PrepOf, Rate, corrected_gradient, kinematic_terms, momentum_term,
@@ -131,14 +133,14 @@ pub(crate) fn kinematic_pass(ph: &Physics, nl: &NeighbourList, prep: &[Prep], p:
                 #[cfg(target_arch = "x86_64")]
                 // SAFETY: as above.
                 (true, false) => unsafe { kinematic_block_avx2::<false>(ph, nl, prep, lo, end, sums, c) },
-                (_, true) => kinematic_block::<true>(ph, nl, prep, lo, end, sums, c),
-                (_, false) => kinematic_block::<false>(ph, nl, prep, lo, end, sums, c),
+                (_, true) => kinematic_block::<true, f64>(ph, nl, prep, lo, end, sums, c),
+                (_, false) => kinematic_block::<false, f64>(ph, nl, prep, lo, end, sums, c),
             }
         },
     );
 }
 
-/// [`kinematic_block`] compiled for AVX2: a lane vector is one 256-bit register.
+/// [`kinematic_block`] on four pairs at a time, compiled for AVX2.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 fn kinematic_block_avx2<const WENDLAND: bool>(
@@ -150,13 +152,14 @@ fn kinematic_block_avx2<const WENDLAND: bool>(
     sums: &mut [KinSums],
     c: &mut PairCache,
 ) {
-    kinematic_block::<WENDLAND>(ph, nl, prep, lo, end, sums, c);
+    kinematic_block::<WENDLAND, F4>(ph, nl, prep, lo, end, sums, c);
 }
 
-/// Pass A over the particles `lo..end` of one block: their pairs' kinematic terms added to
-/// `sums` (indexed from `lo`), the pairs within the support kept in `c`.
+/// Pass A over the particles `lo..end` of one block, `L::LANES` pairs at a time: their
+/// pairs' kinematic terms added to `sums` (indexed from `lo`), the pairs within the
+/// support kept in `c`.
 #[inline(always)]
-fn kinematic_block<const WENDLAND: bool>(
+fn kinematic_block<const WENDLAND: bool, L: Real>(
     ph: &Physics,
     nl: &NeighbourList,
     prep: &[Prep],
@@ -168,18 +171,18 @@ fn kinematic_block<const WENDLAND: bool>(
     let mut kept = 0;
     for a in lo..end {
         c.start.push(kept as u32);
-        kept = kinematic_pairs::<WENDLAND>(ph, a, nl.of(a), prep, sums, lo, &mut c.pairs, kept);
+        kept = kinematic_pairs::<WENDLAND, L>(ph, a, nl.of(a), prep, sums, lo, &mut c.pairs, kept);
     }
     c.start.push(kept as u32);
 }
 
-/// Pass A's pairs `(a, b)`, `b > a`, of particle `a`, four at a time and the rest one by
-/// one: their kinematic terms added to both particles' `sums` (indexed from `lo`), the
+/// Pass A's pairs `(a, b)`, `b > a`, of particle `a`, `L::LANES` at a time and the rest one
+/// by one: their kinematic terms added to both particles' `sums` (indexed from `lo`), the
 /// pairs within the support kept in `pairs` from `kept` on; returns the new count of kept
 /// pairs.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn kinematic_pairs<const WENDLAND: bool>(
+fn kinematic_pairs<const WENDLAND: bool, L: Real>(
     ph: &Physics,
     a: usize,
     nbrs: &[u32],
@@ -190,20 +193,21 @@ fn kinematic_pairs<const WENDLAND: bool>(
     mut kept: usize,
 ) -> usize {
     let pa = &prep[a];
+    let pal = PrepOf::<L>::splat(pa);
     let first = kept;
-    let mut four = nbrs.chunks_exact(4);
-    for bs in &mut four {
-        kept = kernel_lanes::<WENDLAND, F4>(ph, &PrepOf::splat(pa), bs, prep, pairs, kept);
+    let mut lanes = nbrs.chunks_exact(L::LANES);
+    for bs in &mut lanes {
+        kept = kernel_lanes::<WENDLAND, L>(ph, &pal, bs, prep, pairs, kept);
     }
-    for bs in four.remainder().chunks(1) {
+    for bs in lanes.remainder().chunks(1) {
         kept = kernel_lanes::<WENDLAND, f64>(ph, pa, bs, prep, pairs, kept);
     }
     let mut own = KinSums::default();
-    let mut four = pairs[first..kept].chunks_exact(4);
-    for ks in &mut four {
-        kinematic_lanes::<F4>(ph, &PrepOf::splat(pa), ks, prep, &mut own, sums, lo);
+    let mut lanes = pairs[first..kept].chunks_exact(L::LANES);
+    for ks in &mut lanes {
+        kinematic_lanes::<L>(ph, &pal, ks, prep, &mut own, sums, lo);
     }
-    for ks in four.remainder().chunks(1) {
+    for ks in lanes.remainder().chunks(1) {
         kinematic_lanes::<f64>(ph, pa, ks, prep, &mut own, sums, lo);
     }
     sums[a - lo] += own;
@@ -337,7 +341,7 @@ pub(crate) fn force_pass(ph: &Physics, prep: &[Prep], p: &mut Passes, rates: &mu
                 #[cfg(not(target_arch = "x86_64"))]
                 unreachable!("AVX2 is x86-64's")
             } else {
-                force_block(ph, prep, lo, end, sums, c)
+                force_block::<f64>(ph, prep, lo, end, sums, c)
             };
         },
     );
@@ -349,7 +353,7 @@ pub(crate) fn force_pass(ph: &Physics, prep: &[Prep], p: &mut Passes, rates: &mu
     PairWork::sum(&blocks, prep, rates)
 }
 
-/// [`force_block`] compiled for AVX2: a lane vector is one 256-bit register.
+/// [`force_block`] on four pairs at a time, compiled for AVX2.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 fn force_block_avx2(
@@ -360,13 +364,14 @@ fn force_block_avx2(
     sums: &mut [AccSum],
     c: &PairCache,
 ) -> PairWork {
-    force_block(ph, prep, lo, end, sums, c)
+    force_block::<F4>(ph, prep, lo, end, sums, c)
 }
 
-/// Pass B over the particles `lo..end` of one block and the pairs pass A kept in `c`:
-/// their momentum terms added to `sums` (indexed from `lo`); returns the rates of work.
+/// Pass B over the particles `lo..end` of one block and the pairs pass A kept in `c`,
+/// `L::LANES` at a time: their momentum terms added to `sums` (indexed from `lo`); returns
+/// the rates of work.
 #[inline(always)]
-fn force_block(
+fn force_block<L: Real>(
     ph: &Physics,
     prep: &[Prep],
     lo: usize,
@@ -380,11 +385,12 @@ fn force_block(
         let mut own = AccSum::default();
         let mut own_work = [0.0; 2];
         let ks = &c.pairs[c.start[a - lo] as usize..c.start[a - lo + 1] as usize];
-        let mut four = ks.chunks_exact(4);
-        for ks in &mut four {
-            momentum_lanes::<F4>(ph, &PrepOf::splat(pa), ks, prep, &mut own, &mut own_work, sums, lo);
+        let pal = PrepOf::<L>::splat(pa);
+        let mut lanes = ks.chunks_exact(L::LANES);
+        for ks in &mut lanes {
+            momentum_lanes::<L>(ph, &pal, ks, prep, &mut own, &mut own_work, sums, lo);
         }
-        for ks in four.remainder().chunks(1) {
+        for ks in lanes.remainder().chunks(1) {
             momentum_lanes::<f64>(ph, pa, ks, prep, &mut own, &mut own_work, sums, lo);
         }
         work += PairWork::of(own_work, pa.m);
