@@ -126,8 +126,8 @@ mod tests {
         } else {
             k.eval_in_support::<false, F4>(lanes)
         };
-        for l in 0..4 {
-            let one = k.eval(r[l]);
+        for (l, &r) in r.iter().enumerate() {
+            let one = k.eval(r);
             assert_eq!((w4.lane(l).to_bits(), g4.lane(l).to_bits()), (one.0.to_bits(), one.1.to_bits()));
         }
     }
