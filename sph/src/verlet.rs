@@ -241,6 +241,18 @@ fn kernel_lanes<const WENDLAND: bool, T: Real>(
     kept
 }
 
+/// The kept pairs `ks` of particle `a` (record `pa`; one a lane): the records of their
+/// particles b and the pairs with the kernel values pass A kept.
+#[inline(always)]
+fn kept_lanes<T: Real>(pa: &PrepOf<T>, ks: &[Kept], prep: &[Prep]) -> (PrepOf<T>, Pair<T>) {
+    let pb = PrepOf::<T>::gather(prep, |k| ks[k].b as usize);
+    let (w, g) = (T::from_lanes(|k| ks[k].wg[0]), T::from_lanes(|k| ks[k].wg[1]));
+    let dx = [pa.x[0] - pb.x[0], pa.x[1] - pb.x[1]];
+    let r2 = dx[0] * dx[0] + dx[1] * dx[1];
+    let pair = Pair::new(pa, &pb, dx, r2, w, g);
+    (pb, pair)
+}
+
 /// The kinematic terms of the kept pairs `ks` of particle `a` (one a lane), added to a's
 /// sums `own` and to each b's in `sums` (indexed from `lo`), pair by pair in order.
 #[inline(always)]
@@ -253,12 +265,8 @@ fn kinematic_lanes<T: Real>(
     sums: &mut [KinSums],
     lo: usize,
 ) {
-    let pb = PrepOf::<T>::gather(prep, |k| ks[k].b as usize);
-    let (w, g) = (T::from_lanes(|k| ks[k].wg[0]), T::from_lanes(|k| ks[k].wg[1]));
-    let dx = [pa.x[0] - pb.x[0], pa.x[1] - pb.x[1]];
-    let r2 = dx[0] * dx[0] + dx[1] * dx[1];
+    let (pb, pair) = kept_lanes(pa, ks, prep);
     // Continuity, L = -sum V_b v_ab (x) grad W, M = -sum V_b x_ab (x) grad W, XSPH.
-    let pair = Pair::new(pa, &pb, dx, r2, w, g);
     let [mine, theirs] = kinematic_terms(ph, pa, &pb, &pair);
     let xsph = ph.xsph > 0.0;
     each_lane!(T, k => {
@@ -414,11 +422,7 @@ fn momentum_lanes<T: Real>(
     sums: &mut [AccSum],
     lo: usize,
 ) {
-    let pb = PrepOf::<T>::gather(prep, |k| ks[k].b as usize);
-    let (w, g) = (T::from_lanes(|k| ks[k].wg[0]), T::from_lanes(|k| ks[k].wg[1]));
-    let dx = [pa.x[0] - pb.x[0], pa.x[1] - pb.x[1]];
-    let r2 = dx[0] * dx[0] + dx[1] * dx[1];
-    let pair = Pair::new(pa, &pb, dx, r2, w, g);
+    let (pb, pair) = kept_lanes(pa, ks, prep);
     // Momentum: dv_a/dt = sum m_b T_ab . grad_a W_ab; b gets -m_a times it.
     let (tg, w) = momentum_term(ph, pa, &pb, &pair);
     let gain = [pb.m * tg[0], pb.m * tg[1]];
