@@ -1,7 +1,7 @@
 //! One SPH ECAP run from the command line, printing the summary and tip region:
 //! `cargo run --release -p ecap-sph --example ecap_run -- [case] [key=value ...]` with keys
 //! `dx` (mm), `speed` (mm/s), `threads`, `eps` (artificial stress), `alpha`, `beta`, `xsph`,
-//! `cfl`, `k` (h/dx), `kernel` (`cubic` or `wendland`), `contact`, `stroke` (mm).
+//! `cfl`, `integrator` (`verlet`, `predictor_corrector`, `kick_drift_kick`), `k` (h/dx), `kernel` (`cubic` or `wendland`), `contact`, `stroke` (mm).
 
 use ecap_scene::{Progress, ResolutionName, resolve_case};
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -38,6 +38,13 @@ fn main() {
             "beta" => settings.viscosity_beta = x,
             "xsph" => settings.xsph = x,
             "cfl" => settings.cfl = x,
+            "integrator" => {
+                settings.integrator = match v {
+                    "predictor_corrector" => ecap_scene::Integrator::PredictorCorrector,
+                    "kick_drift_kick" => ecap_scene::Integrator::KickDriftKick,
+                    _ => ecap_scene::Integrator::Verlet,
+                }
+            }
             "k" => settings.smoothing_ratio = x,
             "contact" => settings.contact_stiffness = x,
             "stroke" => scene.stroke = x,

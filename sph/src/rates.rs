@@ -152,16 +152,20 @@ pub(crate) fn stress_terms(ph: &Physics, rho: f64, s: [f64; 4], minv: [f64; 4]) 
 
 /// The kinematic pair sums of one particle, before the gradient correction: what the
 /// continuity equation, the velocity gradient and XSPH need.
+pub(crate) type KinSums = KinSumsOf<f64>;
+
+/// Kinematic pair sums ([`KinSums`]), or one pair's terms as a side's sums add them, of one
+/// pair or four ([`Real`], [`kinematic_terms`]).
 #[derive(Clone, Copy, Debug, Default)]
-pub(crate) struct KinSums {
+pub(crate) struct KinSumsOf<T> {
     /// `sum m_b v_ab . grad_a W_ab`, t/mm³/s.
-    pub drho: f64,
+    pub drho: T,
     /// Uncorrected velocity gradient, row-major, 1/s.
-    pub l: [f64; 4],
+    pub l: [T; 4],
     /// Correction matrix `M`, row-major.
-    pub mc: [f64; 4],
+    pub mc: [T; 4],
     /// XSPH sum `sum (m_b/rho_ab) (v_b - v_a) W_ab`, mm/s.
-    pub xs: [f64; 2],
+    pub xs: [T; 2],
 }
 
 impl std::ops::AddAssign for KinSums {
@@ -173,6 +177,19 @@ impl std::ops::AddAssign for KinSums {
         for i in 0..4 {
             self.l[i] += o.l[i];
             self.mc[i] += o.mc[i];
+        }
+    }
+}
+
+impl<T: Real> KinSumsOf<T> {
+    /// Lane `k`.
+    #[inline(always)]
+    pub fn lane(&self, k: usize) -> KinSums {
+        KinSumsOf {
+            drho: self.drho.lane(k),
+            l: self.l.map(|x| x.lane(k)),
+            mc: self.mc.map(|x| x.lane(k)),
+            xs: self.xs.map(|x| x.lane(k)),
         }
     }
 }
@@ -266,59 +283,15 @@ impl<T: Real> Pair<T> {
     }
 }
 
-/// One side's kinematic terms of a pair, as its sums take them ([`KinSums::take`]).
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct KinTerm<T> {
-    /// Added to `drho`.
-    pub drho: T,
-    /// Subtracted from `l`.
-    pub l: [T; 4],
-    /// Subtracted from `mc`.
-    pub mc: [T; 4],
-    /// Subtracted from a's `xs`, added to b's.
-    pub xs: [T; 2],
-}
-
-impl<T: Real> KinTerm<T> {
-    /// Lane `k`.
-    #[inline(always)]
-    pub fn lane(&self, k: usize) -> KinTerm<f64> {
-        KinTerm {
-            drho: self.drho.lane(k),
-            l: self.l.map(|x| x.lane(k)),
-            mc: self.mc.map(|x| x.lane(k)),
-            xs: self.xs.map(|x| x.lane(k)),
-        }
-    }
-}
-
-impl KinSums {
-    /// Takes one side's term of a pair: `a` for the pair's first particle, else the second
-    /// (the XSPH sum is antisymmetric); the XSPH sum only with `xsph`.
-    #[inline(always)]
-    pub fn take(&mut self, t: &KinTerm<f64>, a: bool, xsph: bool) {
-        self.drho += t.drho;
-        for i in 0..4 {
-            self.l[i] -= t.l[i];
-            self.mc[i] -= t.mc[i];
-        }
-        if xsph {
-            for i in 0..2 {
-                self.xs[i] = if a { self.xs[i] - t.xs[i] } else { self.xs[i] + t.xs[i] };
-            }
-        }
-    }
-}
-
-/// Pair (a, b)'s continuity, velocity-gradient, correction-matrix and XSPH terms, as a's
-/// and b's sums take them ([`KinSums::take`]).
+/// Pair (a, b)'s continuity, velocity-gradient, correction-matrix and XSPH terms as a's and
+/// b's sums add them (a subtracted term is added negated: `s - t` is `s + (-t)`, bit for bit).
 #[inline(always)]
 pub(crate) fn kinematic_terms<T: Real>(
     ph: &Physics,
     pa: &PrepOf<T>,
     pb: &PrepOf<T>,
     pair: &Pair<T>,
-) -> [KinTerm<T>; 2] {
+) -> [KinSumsOf<T>; 2] {
     let Pair { dx, w, grad, dv, .. } = *pair;
     let (ma, mb, vola, volb) = (pa.m, pb.m, pa.vol, pb.vol);
     // Continuity: drho_a/dt = sum m_b v_ab . grad W (the same sign for b).
@@ -331,12 +304,12 @@ pub(crate) fn kinematic_terms<T: Real>(
     let (mut xsa, mut xsb) = ([T::splat(0.0); 2], [T::splat(0.0); 2]);
     if ph.xsph > 0.0 {
         let k = w / ((pa.rho + pb.rho) * 0.5);
-        xsa = [mb * k * dv[0], mb * k * dv[1]];
+        xsa = [-(mb * k * dv[0]), -(mb * k * dv[1])];
         xsb = [ma * k * dv[0], ma * k * dv[1]];
     }
     [
-        KinTerm { drho: mb * dvg, l: d.map(|d| volb * d), mc: x.map(|x| volb * x), xs: xsa },
-        KinTerm { drho: ma * dvg, l: d.map(|d| vola * d), mc: x.map(|x| vola * x), xs: xsb },
+        KinSumsOf { drho: mb * dvg, l: d.map(|d| -(volb * d)), mc: x.map(|x| -(volb * x)), xs: xsa },
+        KinSumsOf { drho: ma * dvg, l: d.map(|d| -(vola * d)), mc: x.map(|x| -(vola * x)), xs: xsb },
     ]
 }
 
@@ -415,8 +388,8 @@ fn half_pair_sums<const WENDLAND: bool>(
         let pair = Pair::new(pa, pb, dx, r2, w, g);
         let ob = &mut sums[b - lo];
         let [mine, theirs] = kinematic_terms(ph, pa, pb, &pair);
-        own.kin.take(&mine, true, ph.xsph > 0.0);
-        ob.kin.take(&theirs, false, ph.xsph > 0.0);
+        own.kin += mine;
+        ob.kin += theirs;
         // Momentum: dv_a/dt = sum m_b (sigma_a/rho_a² + sigma_b/rho_b² + ...) . grad W.
         let (tg, w) = momentum_term(ph, pa, pb, &pair);
         for i in 0..2 {

@@ -268,10 +268,9 @@ fn kinematic_lanes<T: Real>(
     let (pb, pair) = kept_lanes(pa, ks, prep);
     // Continuity, L = -sum V_b v_ab (x) grad W, M = -sum V_b x_ab (x) grad W, XSPH.
     let [mine, theirs] = kinematic_terms(ph, pa, &pb, &pair);
-    let xsph = ph.xsph > 0.0;
     each_lane!(T, k => {
-        own.take(&mine.lane(k), true, xsph);
-        sums[ks[k].b as usize - lo].take(&theirs.lane(k), false, xsph);
+        *own += mine.lane(k);
+        sums[ks[k].b as usize - lo] += theirs.lane(k);
     });
 }
 
@@ -340,16 +339,11 @@ pub(crate) fn force_pass(ph: &Physics, prep: &[Prep], p: &mut Passes, rates: &mu
         cache,
         |_, _, c| c.hi,
         |lo, end, sums, c| {
-            c.work = if avx2 {
+            c.work = match avx2 {
                 #[cfg(target_arch = "x86_64")]
                 // SAFETY: `avx2` says this processor has AVX2.
-                unsafe {
-                    force_block_avx2(ph, prep, lo, end, sums, c)
-                }
-                #[cfg(not(target_arch = "x86_64"))]
-                unreachable!("AVX2 is x86-64's")
-            } else {
-                force_block::<f64>(ph, prep, lo, end, sums, c)
+                true => unsafe { force_block_avx2(ph, prep, lo, end, sums, c) },
+                _ => force_block::<f64>(ph, prep, lo, end, sums, c),
             };
         },
     );
