@@ -31,7 +31,7 @@
 //! integral of `p/rho² drho`, which is `V p²/2K` to first order), the deviator
 //! `(m/rho) S:S/4G` (`S:S` with all four plane-strain components).
 
-use crate::rates::{Prep, Rate};
+use crate::rates::Prep;
 use std::ops::AddAssign;
 
 /// The rates of work the body does on the viscous and artificial-stress parts of the
@@ -62,17 +62,23 @@ impl PairWork {
         PairWork { viscous: m_a * sums[0], artificial_stress: m_a * sums[1], total: 0.0 }
     }
 
+    /// Particle a's `m_a a_a . v_a` with its pass acceleration `acc` (before the walls') and
+    /// its record's velocity and mass: its share of the rate of work on all pair terms.
+    #[inline(always)]
+    pub fn power_of(p: &Prep, acc: [f64; 2]) -> f64 {
+        p.m * (acc[0] * p.v[0] + acc[1] * p.v[1])
+    }
+
     /// A pass's rates: its blocks' `blocks` added in block order, and the rate of work on all
-    /// pair terms, `-sum_a m_a a_a . v_a` over the particles (in particle order) with the
-    /// pass's accelerations `rates[a].acc` (before the walls') and its records' velocities
-    /// and masses: the pair sum `-sum_pairs m_a m_b (T_ab . grad_a W_ab) . v_ab` regrouped.
-    pub fn sum(blocks: &[PairWork], prep: &[Prep], rates: &[Rate]) -> PairWork {
+    /// pair terms, `-sum_a m_a a_a . v_a` with the particles' shares `power` ([`Self::power_of`])
+    /// added in particle order: the pair sum `-sum_pairs m_a m_b (T_ab . grad_a W_ab) . v_ab`
+    /// regrouped.
+    pub fn sum(blocks: &[PairWork], power: &[f64]) -> PairWork {
         let mut w = PairWork::default();
         for b in blocks {
             w += *b;
         }
-        w.total =
-            -prep.iter().zip(rates).map(|(p, r)| p.m * (r.acc[0] * p.v[0] + r.acc[1] * p.v[1])).sum::<f64>();
+        w.total = -power.iter().sum::<f64>();
         w
     }
 }

@@ -251,10 +251,14 @@ pub(crate) fn pair_pass(
         },
     );
     let buf = &*buf;
-    rates.par_iter_mut().enumerate().with_min_len(256).for_each(|(i, out)| {
-        *out = finish(ph, &prep[i], s[i], buf.total(i));
-    });
-    PairWork::sum(&works, prep, rates)
+    let mut power = vec![0.0; n];
+    rates.par_iter_mut().zip(power.par_iter_mut()).enumerate().with_min_len(256).for_each(
+        |(i, (out, pw))| {
+            *out = finish(ph, &prep[i], s[i], buf.total(i));
+            *pw = PairWork::power_of(&prep[i], out.acc);
+        },
+    );
+    PairWork::sum(&works, &power)
 }
 
 /// One pair (a, b) within the kernel support, as the pair terms read it (or four pairs).

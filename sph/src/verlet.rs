@@ -74,6 +74,8 @@ pub(crate) struct Passes {
     kin: PairBuffers<KinSums>,
     acc: PairBuffers<AccSum>,
     cache: Vec<PairCache>,
+    /// Each particle's share of pass B's rate of work ([`PairWork::power_of`]).
+    power: Vec<f64>,
 }
 
 /// Steps 1–2 for every particle: the kick `v += dt/2 a_n`, the drift `x += dt u`, and the
@@ -89,7 +91,7 @@ pub(crate) fn kick_drift(dt: f64, st: &mut State, start: &[Rate], mass: &[f64], 
             *v = [v[0] + h * k.acc[0], v[1] + h * k.acc[1]];
             // Drift: x_{n+1} = x_n + dt (v_{n+1/2} + eps X_n).
             *x = [x[0] + dt * (v[0] + k.vel[0]), x[1] + dt * (v[1] + k.vel[1])];
-            *pr = record(*x, *v, rho[a], mass[a], pr);
+            record(pr, *x, *v, rho[a], mass[a]);
         },
     );
 }
@@ -97,15 +99,19 @@ pub(crate) fn kick_drift(dt: f64, st: &mut State, start: &[Rate], mass: &[f64], 
 /// The particle records of pass A at the current state (a refresh without a step).
 pub(crate) fn gather(st: &State, mass: &[f64], prep: &mut [Prep]) {
     prep.par_iter_mut().enumerate().with_min_len(512).for_each(|(a, pr)| {
-        *pr = record(st.x[a], st.v[a], st.rho[a], mass[a], pr);
+        record(pr, st.x[a], st.v[a], st.rho[a], mass[a]);
     });
 }
 
-/// A particle record of pass A: position, velocity, density, mass and volume (the stress
-/// terms are pass B's, set by [`update`]).
+/// Sets the fields of pass A in a particle record: position, velocity, density, mass and
+/// volume (the stress terms are pass B's, set by [`update`]), writing no others.
 #[inline(always)]
-fn record(x: Vec2, v: Vec2, rho: f64, m: f64, old: &Prep) -> Prep {
-    Prep { x, v, rho, m, vol: m / rho, ..*old }
+fn record(pr: &mut Prep, x: Vec2, v: Vec2, rho: f64, m: f64) {
+    pr.x = x;
+    pr.v = v;
+    pr.rho = rho;
+    pr.m = m;
+    pr.vol = m / rho;
 }
 
 /// Step 3, pass A: the kinematic sums of every particle at the records `prep`, and each
@@ -333,7 +339,7 @@ pub(crate) fn update(
 pub(crate) fn force_pass(ph: &Physics, prep: &[Prep], p: &mut Passes, rates: &mut [Rate]) -> PairWork {
     let n = prep.len();
     let avx2 = lanes::avx2();
-    let Passes { acc, cache, .. } = p;
+    let Passes { acc, cache, power, .. } = p;
     acc.sweep(
         n,
         cache,
@@ -348,11 +354,15 @@ pub(crate) fn force_pass(ph: &Physics, prep: &[Prep], p: &mut Passes, rates: &mu
         },
     );
     let acc = &*acc;
-    rates.par_iter_mut().enumerate().with_min_len(256).for_each(|(i, out)| {
-        out.acc = acc.total(i).0;
-    });
+    power.resize(n, 0.0);
+    rates.par_iter_mut().zip(power.par_iter_mut()).enumerate().with_min_len(256).for_each(
+        |(i, (out, pw))| {
+            out.acc = acc.total(i).0;
+            *pw = PairWork::power_of(&prep[i], out.acc);
+        },
+    );
     let blocks: Vec<PairWork> = cache.iter().map(|c| c.work).collect();
-    PairWork::sum(&blocks, prep, rates)
+    PairWork::sum(&blocks, power)
 }
 
 /// [`force_block`] on four pairs at a time, compiled for AVX2.

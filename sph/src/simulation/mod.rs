@@ -105,7 +105,11 @@ pub struct Simulation {
     plastic_work: f64,
     external_work: f64,
     wall_forces: Vec<f64>,
+    /// Each wall's totals of `wall_force1` and `wall_force2` (scratch of a step).
+    wall_sums: Vec<[f64; 2]>,
     wall_work: Vec<f64>,
+    /// The particles' masses summed in particle order (they do not change).
+    total_mass: f64,
     /// The rest of the energy account.
     account: Account,
     max_wall_speed: f64,
@@ -186,7 +190,9 @@ impl Simulation {
             plastic_work: 0.0,
             external_work: 0.0,
             wall_forces: vec![0.0; nw],
+            wall_sums: vec![[0.0; 2]; nw],
             wall_work: vec![0.0; nw],
+            total_mass: std::iter::repeat_n(mass_a, n).sum(),
             account: Account::default(),
             max_wall_speed,
             timers: [0.0; 5],
@@ -247,11 +253,11 @@ impl Simulation {
         }
         let t2 = Instant::now();
         let nw = self.walls.len();
+        wall_totals(&self.wall_force1, &self.wall_force2, &mut self.wall_sums);
         for w in 0..nw {
             // The force acting over the step is the mean of the two stages (Heun) or of the
             // step's two ends (the trapezoid of the kicks: kick–drift–kick, Störmer–Verlet).
-            let f1: f64 = self.wall_force1.iter().skip(w).step_by(nw).sum();
-            let f2: f64 = self.wall_force2.iter().skip(w).step_by(nw).sum();
+            let [f1, f2] = self.wall_sums[w];
             let f = 0.5 * (f1 + f2);
             let ds = self.walls[w].travel(self.t + dt) - self.walls[w].travel(self.t);
             self.wall_forces[w] = f;
@@ -294,9 +300,8 @@ impl Simulation {
                 ),
             });
         }
-        let total_mass: f64 = self.mass.iter().sum();
         let bound = 10.0 * (self.kinetic0 + self.external_work.abs())
-            + 0.5 * total_mass * self.max_wall_speed * self.max_wall_speed;
+            + 0.5 * self.total_mass * self.max_wall_speed * self.max_wall_speed;
         if kinetic > bound {
             return Err(Failure {
                 reason: format!(
@@ -481,5 +486,50 @@ impl Simulation {
             t.add(name, s);
         }
         t
+    }
+}
+
+/// Each wall's total of the per-particle wall forces `f1` and `f2` (`totals.len()` walls a
+/// particle), both added in particle order from the empty sum, as `Iterator::sum` adds them,
+/// in one pass so that the walls' chains of additions overlap.
+fn wall_totals(f1: &[f64], f2: &[f64], totals: &mut [[f64; 2]]) {
+    let nw = totals.len();
+    totals.fill([std::iter::empty::<f64>().sum(); 2]);
+    if nw == 0 {
+        return;
+    }
+    for (r1, r2) in f1.chunks_exact(nw).zip(f2.chunks_exact(nw)) {
+        for ((t, a), b) in totals.iter_mut().zip(r1).zip(r2) {
+            t[0] += a;
+            t[1] += b;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::wall_totals;
+
+    /// The one-pass totals are each wall's strided `Iterator::sum` bit for bit, on values of
+    /// mixed sign and magnitude and on all-negative-zero forces (the empty sum's sign).
+    #[test]
+    fn wall_totals_are_the_strided_sums() {
+        let (n, nw) = (1001, 5);
+        let mut s = 7u64;
+        let mut f = || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((s >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 10f64.powi((s % 13) as i32 - 6)
+        };
+        let f1: Vec<f64> = (0..n * nw).map(|_| f()).collect();
+        for f2 in [(0..n * nw).map(|_| f()).collect::<Vec<f64>>(), vec![-0.0; n * nw]] {
+            let mut totals = vec![[f64::NAN; 2]; nw];
+            wall_totals(&f1, &f2, &mut totals);
+            for (w, t) in totals.iter().enumerate() {
+                let want1: f64 = f1.iter().skip(w).step_by(nw).sum();
+                let want2: f64 = f2.iter().skip(w).step_by(nw).sum();
+                assert_eq!(t[0].to_bits(), want1.to_bits(), "wall {w}");
+                assert_eq!(t[1].to_bits(), want2.to_bits(), "wall {w}");
+            }
+        }
     }
 }
