@@ -25,6 +25,11 @@ const RECOVERY: f64 = 1.2;
 /// stalled psi0-hardening at 1 mm (3.5 mm of stroke) and a phi = 99 deg die at W/6 with a
 /// node sitting in the blend strip.
 const VERTEX_BLEND_RATIO: f64 = 0.0;
+/// Largest nodal correction of one Newton step over the element size (`model::limit_step`):
+/// h/40, a tenth of the default largest piston increment (h/4). On psi = 45° it saved 17 %
+/// of the Newton steps at 0.25 mm (10 mm of stroke) and 12 % at 0.5 mm (20 mm), mostly by
+/// avoiding cut-backs; h/20 saved less.
+const STEP_LIMIT_RATIO: f64 = 1.0 / 40.0;
 /// Attempts (increments and cut-backs) allowed without advancing one largest increment.
 const STALL_ATTEMPTS: usize = 400;
 
@@ -129,6 +134,7 @@ pub fn run_controlled(
         line_search: true,
         force_floor: 1e-6 * scene.material.yield_stress * scene.billet_width,
         krylov: true,
+        step_limit: STEP_LIMIT_RATIO * h,
     };
     let stroke = scene.stroke;
     let max_step = settings.increment_ratio * h;

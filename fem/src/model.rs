@@ -4,8 +4,9 @@
 //! Equilibrium `r(u) = f_int(u) + f_contact(u) = 0` on the free dofs, prescribed
 //! displacements on the constrained ones (eliminated from the system). Each increment
 //! iterates `K du = -r` with the consistent tangent until `|r| <= tol * max(|f_int|, floor)`,
-//! backtracking the step when the residual grows. An increment that fails leaves the
-//! converged state untouched, so the caller can cut back.
+//! with each step scaled down to a largest nodal correction and backtracked when the
+//! residual grows. An increment that fails leaves the converged state untouched, so the
+//! caller can cut back.
 
 use crate::contact::{Obstacle, penalty, vertex_edge_penalty};
 use crate::coulomb_friction::{Coulomb, friction, piston_friction};
@@ -57,6 +58,27 @@ pub struct NewtonSettings {
     /// Newton steps by GMRES preconditioned with the `LDLᵀ` of the tangent's symmetric part,
     /// kept while it serves (see [`Solver`]); false: a fresh LU of the tangent every step.
     pub krylov: bool,
+    /// Largest displacement correction of one Newton step in any dof, mm: a longer step is
+    /// scaled down to it before the line search (`f64::INFINITY`: no limit). See
+    /// [`limit_step`].
+    pub step_limit: f64,
+}
+
+/// Scales the Newton step `du` down so that no component exceeds `limit` (mm), keeping its
+/// direction; returns whether it scaled. A trust region in the largest norm: in the slow
+/// increments at the die's sharp vertex even a sixteenth of the full step (the line
+/// search's last halving) raised the residual up to fortyfold, and the line search then
+/// took it, which cost Newton iterations and cut-backs.
+pub fn limit_step(du: &mut [f64], limit: f64) -> bool {
+    let longest = du.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    if longest <= limit {
+        return false;
+    }
+    let f = limit / longest;
+    for v in du.iter_mut() {
+        *v *= f;
+    }
+    true
 }
 
 /// GMRES iterations after which the preconditioner is refactorised for the next step.
@@ -814,6 +836,7 @@ impl Solver {
             }
             eta = eta.min(0.1).min(rel.max(1e-6)).max(0.1 * ctl.tolerance / rel).clamp(1e-13, 0.1);
             self.solve_into(&mut rhs, eta, ctl)?;
+            limit_step(&mut rhs, ctl.step_limit);
             // Line search: halve the step while the residual grows (at most 3 times).
             let mut alpha = 1.0;
             let mut best: Option<(f64, Vec<f64>, Evaluation)> = None;
@@ -998,6 +1021,19 @@ mod tests {
         }
     }
 
+    /// A Newton step longer than the limit is scaled to it in its longest component, the
+    /// others in proportion; a shorter one, or any under no limit, is left alone.
+    #[test]
+    fn limit_step_caps_the_longest_component_and_keeps_the_direction() {
+        let mut du = vec![0.3, -2.0, 0.5];
+        assert!(limit_step(&mut du, 0.5));
+        assert_eq!(du, vec![0.3 * 0.25, -0.5, 0.5 * 0.25]);
+        let mut short = vec![0.1, -0.2];
+        assert!(!limit_step(&mut short, 0.5));
+        assert_eq!(short, vec![0.1, -0.2]);
+        assert!(!limit_step(&mut du, f64::INFINITY));
+    }
+
     /// The distortion measure of failure reports: 1 for the initial squares, and the
     /// longest edge² over the area for a block squashed to a 4:1 sliver (area kept).
     #[test]
@@ -1055,6 +1091,7 @@ mod tests {
             line_search: true,
             force_floor: 1e-3,
             krylov: false,
+            step_limit: f64::INFINITY,
         };
         let pres =
             |d: f64| constrained.iter().map(|&c| if c % 2 == 1 { -d } else { 0.0 }).collect::<Vec<_>>();

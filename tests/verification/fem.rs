@@ -28,6 +28,7 @@ fn newton(tol: f64, floor: f64) -> NewtonSettings {
         line_search: true,
         force_floor: floor,
         krylov: false,
+        step_limit: f64::INFINITY,
     }
 }
 
@@ -346,12 +347,14 @@ fn fem_large_rigid_rotation_no_spurious_stress() {
 
 /// Block (bottom cut along an incline of `alpha`) in the corner between the incline and a
 /// vertical wall, pressed down by its top face (free to slide sideways).
-/// `krylov`: Newton steps by preconditioned GMRES instead of the LU (the ECAP run's choice).
+/// `krylov`: Newton steps by preconditioned GMRES instead of the LU (the ECAP run's choice);
+/// `step_limit`: the largest correction of a Newton step, mm.
 fn wedge_block(
     alpha: f64,
     press: f64,
     steps: usize,
     krylov: bool,
+    step_limit: f64,
 ) -> (Solver, Vec<IncrementReport>, Vec<usize>) {
     let (w, h, n) = (4.0, 4.0, 8);
     let mut mesh = Mesh::rectangle([0.0, 0.0], w, h, n, n);
@@ -371,7 +374,11 @@ fn wedge_block(
         let d = press * s as f64 / steps as f64;
         reports.push(
             solver
-                .increment(&vec![-d; top.len()], 0.0, &NewtonSettings { krylov, ..newton(1e-11, 1e-3) })
+                .increment(
+                    &vec![-d; top.len()],
+                    0.0,
+                    &NewtonSettings { krylov, step_limit, ..newton(1e-11, 1e-3) },
+                )
                 .unwrap(),
         );
     }
@@ -381,7 +388,7 @@ fn wedge_block(
 #[test]
 fn fem_contact_inclined_wall_equilibrium_and_penetration() {
     let alpha = 20f64.to_radians();
-    let (solver, reports, top_dofs) = wedge_block(alpha, 0.2, 8, false);
+    let (solver, reports, top_dofs) = wedge_block(alpha, 0.2, 8, false, f64::INFINITY);
     let p = -solver.reaction(&top_dofs);
     assert!(solver.plastic_work > 0.0 && p > 0.0, "the block should be pressed past yield");
     let [incline, wall] = [solver.contact_force[0], solver.contact_force[1]];
@@ -416,7 +423,7 @@ fn fem_newton_converges_quadratically_with_plasticity_and_contact() {
     // Both linear solvers: the LU, and GMRES on the symmetric-part preconditioner with the
     // forcing term of `Solver::solve_into` (an inexact Newton step must keep the rate).
     for krylov in [false, true] {
-        let (_, reports, _) = wedge_block(20f64.to_radians(), 0.2, 8, krylov);
+        let (_, reports, _) = wedge_block(20f64.to_radians(), 0.2, 8, krylov, f64::INFINITY);
         let mut rates = Vec::new();
         for rep in &reports {
             assert!(
@@ -449,6 +456,34 @@ fn fem_newton_converges_quadratically_with_plasticity_and_contact() {
             "krylov {krylov}: log r_k+1 / log r_k: mean {mean:.2}, min {min:.2}, all {rates:.2?}"
         );
     }
+}
+
+/// Issue 11's Newton step limit (`ecap_fem::model::limit_step`) changes the path of the
+/// iterates, not the equilibrium they reach: the wedge block pressed with every correction
+/// limited to 1/40 of an element (0.0125 mm, a quarter of the top's 0.05 mm increments, so it
+/// binds) ends at the unlimited run's nodal positions and reaction to the Newton tolerance.
+#[test]
+fn issue11_step_limit_keeps_the_equilibrium() {
+    let alpha = 20f64.to_radians();
+    let (free, free_reports, top) = wedge_block(alpha, 0.4, 8, true, f64::INFINITY);
+    let (limited, limited_reports, _) = wedge_block(alpha, 0.4, 8, true, 0.5 / 40.0);
+    let its = |r: &[IncrementReport]| r.iter().map(|r| r.iterations).sum::<usize>();
+    assert!(
+        its(&limited_reports) > its(&free_reports),
+        "the limit did not bind: {} Newton steps limited, {} free",
+        its(&limited_reports),
+        its(&free_reports)
+    );
+    let gap = free
+        .positions()
+        .iter()
+        .zip(limited.positions())
+        .map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1]))
+        .fold(0.0f64, f64::max);
+    let (p, q) = (free.reaction(&top), limited.reaction(&top));
+    eprintln!("step limit: largest position difference {gap:.2e} mm, reactions {p} / {q} N/mm");
+    assert!(gap < 1e-8, "the limited run ends {gap:.2e} mm away from the unlimited one");
+    assert!((p - q).abs() < 1e-8 * p.abs(), "reactions {p} vs {q} N/mm");
 }
 
 fn finite_frames(r: &ecap_scene::RunResult) -> bool {

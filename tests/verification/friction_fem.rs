@@ -18,7 +18,14 @@ fn material(sigma_y: f64) -> Material {
 
 /// Newton by the LU each step (exact), relative tolerance `tol`.
 fn newton(tol: f64) -> NewtonSettings {
-    NewtonSettings { tolerance: tol, max_iterations: 30, line_search: true, force_floor: 1e-3, krylov: false }
+    NewtonSettings {
+        tolerance: tol,
+        max_iterations: 30,
+        line_search: true,
+        force_floor: 1e-3,
+        krylov: false,
+        step_limit: f64::INFINITY,
+    }
 }
 
 /// A `w x h` block of `nx x ny` F-bar elements resting on the rigid plane y = 0 with
@@ -297,13 +304,13 @@ fn digest(r: &RunResult) -> u64 {
 /// mu = 0 runs the frictionless code: the bundled psi = 45° and psi = 0° cases at 2 mm give
 /// bitwise the frictionless result (the digests were first taken from the code before
 /// friction existed, main 58edb27, and retaken by this test when issue 11 moved the GMRES
-/// preconditioner to single precision), and no friction state enters the result (no energy
+/// preconditioner to single precision and when it limited the Newton step), and no friction state enters the result (no energy
 /// account, which only a run with friction keeps). A deliberate change of the FEM's
 /// numbers must retake the digests (the failure prints them).
 #[test]
 fn issue15_fem_frictionless_is_bitwise_unchanged() {
     for (name, expect, steps) in
-        [("fagan2012-psi45", 0x8c95_0275_993f_484eu64, 83u64), ("fagan2012-psi0", 0x0481_b54a_9e02_0b40, 83)]
+        [("fagan2012-psi45", 0x1415_5b97_b674_9572u64, 82u64), ("fagan2012-psi0", 0x5703_0aff_e130_0bc6, 81)]
     {
         let case = resolve_case(name).unwrap();
         assert_eq!(case.scene.die_friction, 0.0);
