@@ -25,11 +25,14 @@ const RECOVERY: f64 = 1.2;
 /// stalled psi0-hardening at 1 mm (3.5 mm of stroke) and a phi = 99 deg die at W/6 with a
 /// node sitting in the blend strip.
 const VERTEX_BLEND_RATIO: f64 = 0.0;
-/// Largest nodal correction of one Newton step over the element size (`model::limit_step`):
-/// h/40, a tenth of the default largest piston increment (h/4). On psi = 45° it saved 17 %
-/// of the Newton steps at 0.25 mm (10 mm of stroke) and 12 % at 0.5 mm (20 mm), mostly by
-/// avoiding cut-backs; h/20 saved less.
-const STEP_LIMIT_RATIO: f64 = 1.0 / 40.0;
+/// Largest nodal correction of one Newton step over the element size (`model::limit_step`).
+/// Newton steps over the full stroke at 0.5 mm (psi45 / psi0 / psi0-hardening), against
+/// 2,623 / 3,386 / 2,297 without a limit: h/40 2,429 / 2,801 / 3,102, h/20 2,450 / 3,048 /
+/// 2,443, h/10 2,552 / 3,240 / 2,192; psi45 at 0.25 mm over 10 mm: 1,461 without, 1,238 at
+/// h/20 (1,215 at h/40), mostly by avoiding cut-backs. h/20 is the one that helps the two
+/// cases without hardening and costs the hardening one no GMRES iterations (15,050 against
+/// 17,593).
+const STEP_LIMIT_RATIO: f64 = 1.0 / 20.0;
 /// Attempts (increments and cut-backs) allowed without advancing one largest increment.
 const STALL_ATTEMPTS: usize = 400;
 
