@@ -65,20 +65,18 @@ pub struct NewtonSettings {
 }
 
 /// Scales the Newton step `du` down so that no component exceeds `limit` (mm), keeping its
-/// direction; returns whether it scaled. A trust region in the largest norm: in the slow
+/// direction. A trust region in the largest norm: in the slow
 /// increments at the die's sharp vertex even a sixteenth of the full step (the line
 /// search's last halving) raised the residual up to fortyfold, and the line search then
 /// took it, which cost Newton iterations and cut-backs.
-pub fn limit_step(du: &mut [f64], limit: f64) -> bool {
+pub fn limit_step(du: &mut [f64], limit: f64) {
     let longest = du.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    if longest <= limit {
-        return false;
+    if longest > limit {
+        let f = limit / longest;
+        for v in du.iter_mut() {
+            *v *= f;
+        }
     }
-    let f = limit / longest;
-    for v in du.iter_mut() {
-        *v *= f;
-    }
-    true
 }
 
 /// GMRES iterations after which the preconditioner is refactorised for the next step.
@@ -1026,12 +1024,14 @@ mod tests {
     #[test]
     fn limit_step_caps_the_longest_component_and_keeps_the_direction() {
         let mut du = vec![0.3, -2.0, 0.5];
-        assert!(limit_step(&mut du, 0.5));
+        limit_step(&mut du, 0.5);
         assert_eq!(du, vec![0.3 * 0.25, -0.5, 0.5 * 0.25]);
         let mut short = vec![0.1, -0.2];
-        assert!(!limit_step(&mut short, 0.5));
+        limit_step(&mut short, 0.5);
         assert_eq!(short, vec![0.1, -0.2]);
-        assert!(!limit_step(&mut du, f64::INFINITY));
+        let mut long = vec![3.0, -4.0];
+        limit_step(&mut long, f64::INFINITY);
+        assert_eq!(long, vec![3.0, -4.0]);
     }
 
     /// The distortion measure of failure reports: 1 for the initial squares, and the

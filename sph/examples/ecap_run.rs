@@ -42,7 +42,8 @@ fn main() {
                 settings.integrator = match v {
                     "predictor_corrector" => ecap_scene::Integrator::PredictorCorrector,
                     "kick_drift_kick" => ecap_scene::Integrator::KickDriftKick,
-                    _ => ecap_scene::Integrator::Verlet,
+                    "verlet" => ecap_scene::Integrator::Verlet,
+                    _ => panic!("unknown integrator {v}"),
                 }
             }
             "k" => settings.smoothing_ratio = x,

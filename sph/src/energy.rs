@@ -73,10 +73,10 @@ impl PairWork {
     /// pair terms, `-sum_a m_a a_a . v_a` with the particles' shares `power` ([`Self::power_of`])
     /// added in particle order: the pair sum `-sum_pairs m_a m_b (T_ab . grad_a W_ab) . v_ab`
     /// regrouped.
-    pub fn sum(blocks: &[PairWork], power: &[f64]) -> PairWork {
+    pub fn sum(blocks: impl IntoIterator<Item = PairWork>, power: &[f64]) -> PairWork {
         let mut w = PairWork::default();
         for b in blocks {
-            w += *b;
+            w += b;
         }
         w.total = -power.iter().sum::<f64>();
         w

@@ -219,8 +219,16 @@ impl std::ops::AddAssign for Sums {
     }
 }
 
-/// Work buffers of the rates' pair pass, kept between evaluations.
-pub(crate) type RateBuffers = PairBuffers<Sums>;
+/// Work buffers of the rates' pair pass, kept between evaluations (an evaluation allocates
+/// nothing once they have grown).
+#[derive(Debug, Default)]
+pub(crate) struct RateBuffers {
+    pairs: PairBuffers<Sums>,
+    /// Each block's rates of work.
+    works: Vec<PairWork>,
+    /// Each particle's share of the rate of work on all pair terms ([`PairWork::power_of`]).
+    power: Vec<f64>,
+}
 
 /// The rates of every particle from its pair sums over the neighbours in `nl`, with
 /// deviators `s`: one symmetric pass ([`crate::pair_pass`]) of the kinematic and the
@@ -235,10 +243,12 @@ pub(crate) fn pair_pass(
     buf: &mut RateBuffers,
 ) -> PairWork {
     let n = prep.len();
-    let mut works = vec![PairWork::default(); RateBuffers::blocks_of(n)];
-    buf.sweep(
+    let RateBuffers { pairs, works, power } = buf;
+    works.clear();
+    works.resize(PairBuffers::<Sums>::blocks_of(n), PairWork::default());
+    pairs.sweep(
         n,
-        &mut works,
+        works,
         |lo, end, _| nl.reach(lo, end),
         |lo, end, sums, work| {
             for a in lo..end {
@@ -250,15 +260,15 @@ pub(crate) fn pair_pass(
             }
         },
     );
-    let buf = &*buf;
-    let mut power = vec![0.0; n];
+    let pairs = &*pairs;
+    power.resize(n, 0.0);
     rates.par_iter_mut().zip(power.par_iter_mut()).enumerate().with_min_len(256).for_each(
         |(i, (out, pw))| {
-            *out = finish(ph, &prep[i], s[i], buf.total(i));
+            *out = finish(ph, &prep[i], s[i], pairs.total(i));
             *pw = PairWork::power_of(&prep[i], out.acc);
         },
     );
-    PairWork::sum(&works, &power)
+    PairWork::sum(works.iter().copied(), power)
 }
 
 /// One pair (a, b) within the kernel support, as the pair terms read it (or four pairs).

@@ -361,8 +361,7 @@ pub(crate) fn force_pass(ph: &Physics, prep: &[Prep], p: &mut Passes, rates: &mu
             *pw = PairWork::power_of(&prep[i], out.acc);
         },
     );
-    let blocks: Vec<PairWork> = cache.iter().map(|c| c.work).collect();
-    PairWork::sum(&blocks, power)
+    PairWork::sum(cache.iter().map(|c| c.work), power)
 }
 
 /// [`force_block`] on four pairs at a time, compiled for AVX2.

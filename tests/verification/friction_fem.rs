@@ -304,8 +304,8 @@ fn digest(r: &RunResult) -> u64 {
 /// mu = 0 runs the frictionless code: the bundled psi = 45° and psi = 0° cases at 2 mm give
 /// bitwise the frictionless result (the digests were first taken from the code before
 /// friction existed, main 58edb27, and retaken by this test when issue 11 moved the GMRES
-/// preconditioner to single precision and when it limited the Newton step), and no friction state enters the result (no energy
-/// account, which only a run with friction keeps). A deliberate change of the FEM's
+/// preconditioner to single precision and when it limited the Newton step), and no friction
+/// state enters the result (no energy account, which only a run with friction keeps). A deliberate change of the FEM's
 /// numbers must retake the digests (the failure prints them).
 #[test]
 fn issue15_fem_frictionless_is_bitwise_unchanged() {
