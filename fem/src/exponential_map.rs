@@ -97,13 +97,15 @@ fn delta(i: usize, j: usize) -> f64 {
 }
 
 /// Spectral decomposition of a symmetric 2x2 `[[a, c], [c, d]]`: eigenvalues (descending)
-/// and unit eigenvectors, robust for equal eigenvalues.
-fn eigen_sym(a: f64, d: f64, c: f64) -> ([f64; 2], [[f64; 2]; 2]) {
+/// and eigenprojections, from `cos 2theta = (a - d)/2r`, `sin 2theta = c/r` with
+/// `r = sqrt(((a - d)/2)² + c²)` (no trigonometric functions); exact for equal eigenvalues.
+fn eigen_sym(a: f64, d: f64, c: f64) -> ([f64; 2], [M2; 2]) {
     let mean = 0.5 * (a + d);
-    let r = (0.5 * (a - d)).hypot(c);
-    let theta = 0.5 * (2.0 * c).atan2(a - d);
-    let (s, co) = theta.sin_cos();
-    ([mean + r, mean - r], [[co, s], [-s, co]])
+    let half = 0.5 * (a - d);
+    let r = (half * half + c * c).sqrt();
+    let (c2, s2) = if r > 0.0 { (half / r, c / r) } else { (1.0, 0.0) };
+    let (cc, ss, sc) = (0.5 * (1.0 + c2), 0.5 * (1.0 - c2), 0.5 * s2);
+    ([mean + r, mean - r], [[[cc, sc], [sc, ss]], [[ss, -sc], [-sc, cc]]])
 }
 
 /// The update at the (modified) deformation gradient `f_new`, from the converged `state`.
@@ -119,16 +121,12 @@ pub fn update(m: &Constants, state: &PointState, f_new: &M2) -> Update {
     ];
     let b_zz = state.be[2];
     let bsym = 0.5 * (b[0][1] + b[1][0]);
-    let (lam, vec) = eigen_sym(b[0][0], b[1][1], bsym);
+    let (lam, ep) = eigen_sym(b[0][0], b[1][1], bsym);
     // Principal Hencky trial strains eps = 1/2 ln b.
     let e = [0.5 * lam[0].ln(), 0.5 * lam[1].ln()];
     let e_zz = 0.5 * b_zz.ln();
     let tr = e[0] + e[1] + e_zz;
     let p = m.k * tr;
-    let proj = |a: usize| {
-        [[vec[a][0] * vec[a][0], vec[a][0] * vec[a][1]], [vec[a][1] * vec[a][0], vec[a][1] * vec[a][1]]]
-    };
-    let ep = [proj(0), proj(1)];
     let sp = [2.0 * m.g * (e[0] - tr / 3.0), 2.0 * m.g * (e[1] - tr / 3.0)];
     let s_trial = [
         sp[0] * ep[0][0][0] + sp[1] * ep[1][0][0],
@@ -233,6 +231,28 @@ pub fn update(m: &Constants, state: &PointState, f_new: &M2) -> Update {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `lambda_1 E_1 + lambda_2 E_2` is the matrix, `E_1 + E_2 = I`, `E_1 E_2 = 0`, also for
+    /// equal eigenvalues and for an eigenvector along either axis.
+    #[test]
+    fn spectral_decomposition_rebuilds_the_matrix() {
+        for (a, d, c) in
+            [(1.2, 0.9, 0.3), (0.9, 1.2, -0.3), (1.0, 1.0, 0.0), (1.1, 1.1, 1e-9), (0.7, 1.3, 0.0)]
+        {
+            let (lam, e) = eigen_sym(a, d, c);
+            assert!(lam[0] >= lam[1]);
+            let m = [[a, c], [c, d]];
+            let p = mul(&e[0], &e[1]);
+            for i in 0..2 {
+                for j in 0..2 {
+                    let rebuilt = lam[0] * e[0][i][j] + lam[1] * e[1][i][j];
+                    assert!((rebuilt - m[i][j]).abs() < 1e-14, "{a} {d} {c}: ({i}, {j})");
+                    assert!((e[0][i][j] + e[1][i][j] - delta(i, j)).abs() < 1e-15);
+                    assert!(p[i][j].abs() < 1e-15);
+                }
+            }
+        }
+    }
 
     fn consts() -> Constants {
         Constants { g: 46616.5, k: 121568.6, sigma_y0: 400.0, h: 1860.0 }

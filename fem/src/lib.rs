@@ -20,6 +20,7 @@ pub mod linear;
 pub mod mesh;
 pub mod model;
 pub mod q4_fbar;
+mod supernodal_solve;
 
 pub use checkpoint::FemState;
 pub use contact::{DieContact, FlatWall, Obstacle};

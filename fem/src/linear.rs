@@ -10,11 +10,12 @@
 //! preconditioned by the single-precision supernodal `LDLᵀ` of the symmetric part
 //! `(A + Aᵀ)/2` on an AMD ordering (a fifth of the LU's cost at 24k dofs), built on first use.
 
+use crate::supernodal_solve::Supernodes;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
 use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::linalg::cholesky::{
-    CholeskySymbolicParams, LdltRef, SymbolicCholesky, SymmetricOrdering, factorize_symbolic_cholesky,
+    CholeskySymbolicParams, SymbolicCholesky, SymmetricOrdering, factorize_symbolic_cholesky,
 };
 use faer::sparse::linalg::lu::{LuRef, LuSymbolicParams, NumericLu, SymbolicLu, factorize_symbolic_lu};
 use faer::sparse::{SparseColMat, Triplet};
@@ -49,11 +50,12 @@ struct Preconditioner {
     symmetric: Vec<f32>,
     symbolic: SymbolicCholesky<usize>,
     values: Vec<f32>,
+    /// The factor's supernodes, for the solve of [`crate::supernodal_solve`].
+    supernodes: Supernodes,
     /// The vector being preconditioned, in single precision.
     work: Vec<f32>,
     factored: bool,
     factor_mem: MemBuffer,
-    solve_mem: MemBuffer,
 }
 
 /// Why a solve failed.
@@ -240,17 +242,18 @@ impl Preconditioner {
         let factor_mem =
             MemBuffer::try_new(symbolic.factorize_numeric_ldlt_scratch::<f32>(Par::Seq, Default::default()))
                 .map_err(|e| SolveError(format!("LDLT scratch: {e:?}")))?;
-        let solve_mem = MemBuffer::try_new(symbolic.solve_in_place_scratch::<f32>(1, Par::Seq))
-            .map_err(|e| SolveError(format!("LDLT solve scratch: {e:?}")))?;
+        let supernodes = Supernodes::of(&symbolic).ok_or_else(|| {
+            SolveError("the LDLT analysis is not supernodal on a fill-reducing ordering".into())
+        })?;
         Ok(Preconditioner {
             transpose,
             symmetric: vec![0.0; ri.len()],
             values: vec![0.0; symbolic.len_val()],
             work: vec![0.0; n],
+            supernodes,
             symbolic,
             factored: false,
             factor_mem,
-            solve_mem,
         })
     }
 
@@ -279,19 +282,7 @@ impl Preconditioner {
     }
 
     fn apply(&mut self, v: &mut [f64]) {
-        for (w, &x) in self.work.iter_mut().zip(v.iter()) {
-            *w = x as f32;
-        }
-        let x = faer::MatMut::from_column_major_slice_mut(&mut self.work, v.len(), 1);
-        LdltRef::new(&self.symbolic, &self.values).solve_in_place_with_conj(
-            Conj::No,
-            x,
-            Par::Seq,
-            MemStack::new(&mut self.solve_mem),
-        );
-        for (x, &w) in v.iter_mut().zip(&self.work) {
-            *x = f64::from(w);
-        }
+        self.supernodes.solve(&self.values, v, &mut self.work);
     }
 }
 
