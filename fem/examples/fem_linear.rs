@@ -140,5 +140,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             time_ldlt!(f32);
         }
     }
+    let b: Vec<f64> = (0..n).map(|i| ((i * 7919) % 101) as f64 - 50.0).collect();
+    lin.factorise_preconditioner()?;
+    let mut x = b.clone();
+    let t = Instant::now();
+    for _ in 0..10 * reps {
+        x.copy_from_slice(&b);
+        lin.precondition(&mut x)?;
+    }
+    println!("GMRES preconditioner (f32 LDLT solve) {:.3} ms", 1e2 * t.elapsed().as_secs_f64() / reps as f64);
     Ok(())
 }

@@ -59,7 +59,8 @@ struct Preconditioner {
 }
 
 /// Why a solve failed.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, thiserror::Error)]
+#[error("{0}")]
 pub struct SolveError(pub String);
 
 impl LinearSystem {
@@ -159,6 +160,18 @@ impl LinearSystem {
             empty => empty.insert(Preconditioner::new(&self.matrix)?),
         };
         p.factorise(&self.matrix)
+    }
+
+    /// `v = P⁻¹ v` with the stored preconditioner factorisation (what each GMRES iteration
+    /// applies once; for benchmarks).
+    pub fn precondition(&mut self, v: &mut [f64]) -> Result<(), SolveError> {
+        match self.preconditioner.as_mut().filter(|p| p.factored) {
+            Some(p) => {
+                p.apply(v);
+                Ok(())
+            }
+            None => Err(SolveError("no preconditioner factorisation".into())),
+        }
     }
 
     /// Whether a preconditioner factorisation is stored.

@@ -18,6 +18,7 @@ use ecap_scene::timers::stage;
 use ecap_scene::vec2::{cross, norm as length, sub};
 use ecap_scene::{Element, Material, StageTimers};
 use rayon::prelude::*;
+use std::sync::{Arc, Mutex};
 
 const NONE: usize = usize::MAX;
 
@@ -170,10 +171,25 @@ pub struct IncrementReport {
     pub slipping: usize,
 }
 
+/// Element-output buffers handed back by dropped evaluations: one is 48 MB at 0.125 mm
+/// elements, and a fresh one each evaluation cost its page faults.
+#[derive(Clone, Default)]
+struct OutsPool(Arc<Mutex<Vec<Vec<ElementOut>>>>);
+
+impl OutsPool {
+    /// A buffer of `n` outputs (their contents are overwritten by the assembly).
+    fn take(&self, n: usize) -> Vec<ElementOut> {
+        let mut outs = self.0.lock().map(|mut p| p.pop()).ok().flatten().unwrap_or_default();
+        outs.resize(n, ElementOut::undefined(&[PointState::default(); 4]));
+        outs
+    }
+}
+
 struct Evaluation {
     residual: Vec<f64>,
     internal_norm: f64,
     outs: Vec<ElementOut>,
+    pool: OutsPool,
     max_penetration: f64,
     active: usize,
     contact: Vec<[f64; 2]>,
@@ -185,6 +201,14 @@ struct Evaluation {
     slipping: usize,
     /// Tangential forces of the piston-face nodes at this iterate, empty without its friction.
     piston_slip: Vec<f64>,
+}
+
+impl Drop for Evaluation {
+    fn drop(&mut self) {
+        if let Ok(mut pool) = self.pool.0.lock() {
+            pool.push(std::mem::take(&mut self.outs));
+        }
+    }
 }
 
 /// Coulomb friction at the piston face: the nodes whose y is prescribed and x free.
@@ -201,6 +225,7 @@ struct PistonFace {
 pub struct Solver {
     model: Model,
     consts: Constants,
+    outs_pool: OutsPool,
     eq: Vec<usize>,
     n_free: usize,
     linear: LinearSystem,
@@ -351,6 +376,7 @@ impl Solver {
         let consts = Constants::from(&model.material);
         Ok(Solver {
             consts,
+            outs_pool: OutsPool::default(),
             eq,
             n_free,
             linear,
@@ -518,17 +544,13 @@ impl Solver {
         let consts = self.consts;
         let states = &self.states;
         let t0 = std::time::Instant::now();
-        // Written in place (an element's output is 1 kB: a second copy cost 8 % of a run).
-        let mut outs: Vec<ElementOut> = Vec::new();
-        mesh.cells
-            .par_iter()
-            .enumerate()
-            .map(|(e, c)| {
-                let xref = [mesh.nodes[c[0]], mesh.nodes[c[1]], mesh.nodes[c[2]], mesh.nodes[c[3]]];
-                let disp = c.map(|n| [u[2 * n], u[2 * n + 1]]);
-                element(kind, &consts, &xref, &disp, &states[e], tangent)
-            })
-            .collect_into_vec(&mut outs);
+        // Written in place into a reused buffer (an element's output is 1 kB).
+        let mut outs = self.outs_pool.take(mesh.cells.len());
+        outs.par_iter_mut().zip(mesh.cells.par_iter()).enumerate().for_each(|(e, (out, c))| {
+            let xref = [mesh.nodes[c[0]], mesh.nodes[c[1]], mesh.nodes[c[2]], mesh.nodes[c[3]]];
+            let disp = c.map(|n| [u[2 * n], u[2 * n + 1]]);
+            element(kind, &consts, &xref, &disp, &states[e], tangent, out);
+        });
         let mut residual = vec![0.0; u.len()];
         if tangent {
             self.linear.values_mut().fill(0.0);
@@ -683,6 +705,7 @@ impl Solver {
             residual,
             internal_norm,
             outs,
+            pool: self.outs_pool.clone(),
             max_penetration,
             active,
             contact,
@@ -926,7 +949,7 @@ impl Solver {
     fn commit(
         &mut self,
         u: Vec<f64>,
-        ev: Evaluation,
+        mut ev: Evaluation,
         iterations: usize,
         residuals: Vec<f64>,
     ) -> IncrementReport {
@@ -944,15 +967,15 @@ impl Solver {
             self.last_increment[d] = u[d] - self.u[d];
         }
         self.u = u;
-        self.force = ev.residual;
+        self.force = std::mem::take(&mut ev.residual);
         self.nodal_area = area;
         self.contact_force = ev.contact.clone();
         self.plastic_work += work;
         if !ev.slip.is_empty() {
-            self.slip = ev.slip;
+            self.slip = std::mem::take(&mut ev.slip);
         }
         if !ev.piston_slip.is_empty() {
-            self.piston_slip = ev.piston_slip;
+            self.piston_slip = std::mem::take(&mut ev.piston_slip);
         }
         if self.has_friction() {
             self.friction_work += ev.dissipation;
@@ -1113,8 +1136,10 @@ mod tests {
             let (mut up, mut down) = (u.clone(), u.clone());
             up[j] += h;
             down[j] -= h;
-            let (ru, rd) =
-                (s.evaluate(&up, false).unwrap().residual, s.evaluate(&down, false).unwrap().residual);
+            let (ru, rd) = (
+                s.evaluate(&up, false).unwrap().residual.clone(),
+                s.evaluate(&down, false).unwrap().residual.clone(),
+            );
             let scale = column.iter().fold(0.0f64, |m, v| m.max(v.abs()));
             for &i in &free {
                 let fd = (ru[i] - rd[i]) / (2.0 * h);

@@ -94,6 +94,17 @@ pub struct ElementOut {
 }
 
 impl ElementOut {
+    /// Sets `self` to [`ElementOut::undefined`] in place.
+    pub fn reset(&mut self, states: &[PointState; 4]) {
+        self.force = [0.0; 8];
+        self.stiffness = [[0.0; 8]; 8];
+        self.states = *states;
+        self.stress = [[0.0; 4]; 4];
+        self.plastic_work = 0.0;
+        self.min_det = f64::NAN;
+        self.nodal_area = [0.0; 4];
+    }
+
     /// Zero force and tangent, the states unchanged and `min_det` NaN: an element without a
     /// valid reference Jacobian, which the assembly reports as inverted.
     pub fn undefined(states: &[PointState; 4]) -> ElementOut {
@@ -109,7 +120,8 @@ impl ElementOut {
     }
 }
 
-/// Residual and tangent of one element at nodal displacements `disp`;
+/// Residual and tangent of one element at nodal displacements `disp`, written into `out`
+/// (in place: an output is 1 kB, and the assembly keeps one buffer of them);
 /// [`ElementOut::undefined`] when the reference Jacobian is not positive.
 pub fn element(
     kind: Element,
@@ -118,18 +130,21 @@ pub fn element(
     disp: &[[f64; 2]; 4],
     states: &[PointState; 4],
     with_tangent: bool,
-) -> ElementOut {
+    out: &mut ElementOut,
+) {
     let mut xcur = *xref;
     for a in 0..4 {
         xcur[a][0] += disp[a][0];
         xcur[a][1] += disp[a][1];
     }
     let xcur = &xcur;
-    let mut out = ElementOut { min_det: f64::INFINITY, ..ElementOut::undefined(states) };
+    out.reset(states);
+    out.min_det = f64::INFINITY;
     // Centre quantities for F-bar.
     let (g0_ref, dj0_ref) = gradients(xref, [0.0, 0.0]);
     if dj0_ref <= 0.0 {
-        return ElementOut::undefined(states);
+        out.min_det = f64::NAN;
+        return;
     }
     let f0 = deformation_gradient(disp, &g0_ref);
     let j0 = det(&f0);
@@ -138,19 +153,20 @@ pub fn element(
         out.min_det = j0;
         if j0.is_nan() || j0 <= 0.0 || dj0_cur.is_nan() || dj0_cur <= 0.0 {
             out.min_det = j0.min(dj0_cur);
-            return out;
+            return;
         }
     }
     for (gp, &xi) in GAUSS.iter().enumerate() {
         let (g_ref, dj_ref) = gradients(xref, xi);
         if dj_ref <= 0.0 {
-            return ElementOut::undefined(states);
+            out.reset(states);
+            return;
         }
         let f = deformation_gradient(disp, &g_ref);
         let j = det(&f);
         out.min_det = out.min_det.min(j);
         if j.is_nan() || j <= 0.0 {
-            return out;
+            return;
         }
         let (g, dj_cur) = gradients(xcur, xi);
         // Current volume element dv = det(dx/dxi) w (w = 1).
@@ -224,7 +240,6 @@ pub fn element(
             }
         }
     }
-    out
 }
 
 /// Extrapolates quadrature-point values to the element's nodes (bilinear through the
@@ -244,15 +259,27 @@ pub fn extrapolate(values: &[f64; 4]) -> [f64; 4] {
 mod tests {
     use super::*;
 
+    fn eval(
+        kind: Element,
+        m: &Constants,
+        xref: &[[f64; 2]; 4],
+        disp: &[[f64; 2]; 4],
+        tangent: bool,
+    ) -> ElementOut {
+        let states = [PointState::default(); 4];
+        let mut out = ElementOut::undefined(&states);
+        element(kind, m, xref, disp, &states, tangent, &mut out);
+        out
+    }
+
     /// Element tangent against central differences of the element residual, plastic state.
     #[test]
     fn element_tangent_matches_finite_differences() {
         let m = Constants { g: 46616.5, k: 121568.6, sigma_y0: 400.0, h: 1860.0 };
         let xref = [[0.0, 0.0], [1.0, 0.1], [1.2, 1.1], [-0.1, 0.9]];
         let xcur = [[0.01, -0.02], [0.03, -0.02], [-0.05, -0.05], [0.02, 0.05]];
-        let states = [PointState::default(); 4];
         for kind in [Element::Q4Fbar, Element::Q4] {
-            let e = element(kind, &m, &xref, &xcur, &states, true);
+            let e = eval(kind, &m, &xref, &xcur, true);
             assert!(e.states.iter().all(|s| s.eps_p > 0.0), "expected plastic flow");
             let h = 1e-7;
             let mut worst: f64 = 0.0;
@@ -262,8 +289,8 @@ mod tests {
                 let mut xm = xcur;
                 xp[col / 2][col % 2] += h;
                 xm[col / 2][col % 2] -= h;
-                let fp = element(kind, &m, &xref, &xp, &states, false).force;
-                let fm = element(kind, &m, &xref, &xm, &states, false).force;
+                let fp = eval(kind, &m, &xref, &xp, false).force;
+                let fm = eval(kind, &m, &xref, &xm, false).force;
                 for row in 0..8 {
                     let fd = (fp[row] - fm[row]) / (2.0 * h);
                     worst = worst.max((fd - e.stiffness[row][col]).abs());
