@@ -1,4 +1,5 @@
-//! Times assembly and the sparse LU of the ECAP tangent (release):
+//! Times assembly, the GMRES preconditioner's solve and the sparse factorisations of the ECAP
+//! tangent (release; the preconditioner on the rayon pool, `RAYON_NUM_THREADS=1` for one thread):
 //! `cargo run --release -p ecap-fem --example fem_linear -- H`.
 
 use ecap_fem::{Mesh, Model, Solver};
@@ -34,6 +35,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!("h {h}: {n} free dofs, assembly {:.3} ms", 1e3 * t.elapsed().as_secs_f64() / reps as f64);
     let lin = solver.assemble_tangent()?;
     println!("nnz {}", lin.nnz());
+    let b: Vec<f64> = (0..n).map(|i| ((i * 7919) % 101) as f64 - 50.0).collect();
+    lin.factorise_preconditioner()?;
+    let mut x = b.clone();
+    let t = Instant::now();
+    for _ in 0..10 * reps {
+        x.copy_from_slice(&b);
+        lin.precondition(&mut x)?;
+    }
+    println!("GMRES preconditioner (f32 LDLT solve) {:.3} ms", 1e2 * t.elapsed().as_secs_f64() / reps as f64);
     let a = lin.matrix();
     let t = Instant::now();
     let sym = SymbolicLu::try_new(a.symbolic())?;
@@ -140,14 +150,5 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             time_ldlt!(f32);
         }
     }
-    let b: Vec<f64> = (0..n).map(|i| ((i * 7919) % 101) as f64 - 50.0).collect();
-    lin.factorise_preconditioner()?;
-    let mut x = b.clone();
-    let t = Instant::now();
-    for _ in 0..10 * reps {
-        x.copy_from_slice(&b);
-        lin.precondition(&mut x)?;
-    }
-    println!("GMRES preconditioner (f32 LDLT solve) {:.3} ms", 1e2 * t.elapsed().as_secs_f64() / reps as f64);
     Ok(())
 }
