@@ -68,11 +68,8 @@ impl Supernodes {
             *x = v[f as usize] as f32;
         }
         for w in nodes.windows(2) {
-            let ([start, c, val, pat], [_, _, val_end, pat_end]) = (w[0], w[1]);
-            let (start, c) = (start as usize, c as usize);
-            let pat = &pattern[pat as usize..pat_end as usize];
+            let (start, c, pat, block) = node(w, pattern, l);
             let r = c + pat.len();
-            let block = &l[val as usize..val_end as usize];
             let xs = &mut local[..r];
             xs[..c].copy_from_slice(&x[start..start + c]);
             xs[c..].fill(0.0);
@@ -89,20 +86,16 @@ impl Supernodes {
             }
         }
         for w in nodes.windows(2) {
-            let ([start, c, val, pat], [_, _, _, pat_end]) = (w[0], w[1]);
-            let (start, c, val) = (start as usize, c as usize, val as usize);
-            let r = c + (pat_end - pat) as usize;
+            let (start, c, pat, block) = node(w, pattern, l);
+            let r = c + pat.len();
             // The diagonal: x_s = D_s⁻¹ x_s.
             for j in 0..c {
-                x[start + j] *= l[val + j * r + j].recip();
+                x[start + j] *= block[j * r + j].recip();
             }
         }
         for w in nodes.windows(2).rev() {
-            let ([start, c, val, pat], [_, _, val_end, pat_end]) = (w[0], w[1]);
-            let (start, c) = (start as usize, c as usize);
-            let pat = &pattern[pat as usize..pat_end as usize];
+            let (start, c, pat, block) = node(w, pattern, l);
             let r = c + pat.len();
-            let block = &l[val as usize..val_end as usize];
             let xs = &mut local[..r];
             xs[..c].copy_from_slice(&x[start..start + c]);
             for (d, &row) in xs[c..].iter_mut().zip(pat) {
@@ -119,6 +112,14 @@ impl Supernodes {
             *v = f64::from(x[i as usize]);
         }
     }
+}
+
+/// The supernode opening the window `w` of [`Supernodes::nodes`]: its first column, its
+/// number of columns, its pattern and its block of the factor values `l`.
+#[inline(always)]
+fn node<'a>(w: &[[u32; 4]], pattern: &'a [u32], l: &'a [f32]) -> (usize, usize, &'a [u32], &'a [f32]) {
+    let ([start, c, val, pat], [_, _, val_end, pat_end]) = (w[0], w[1]);
+    (start as usize, c as usize, &pattern[pat as usize..pat_end as usize], &l[val as usize..val_end as usize])
 }
 
 /// `a · b` in eight partial sums (so that it vectorises).
