@@ -96,13 +96,7 @@ pub struct ElementOut {
 impl ElementOut {
     /// Sets `self` to [`ElementOut::undefined`] in place.
     pub fn reset(&mut self, states: &[PointState; 4]) {
-        self.force = [0.0; 8];
-        self.stiffness = [[0.0; 8]; 8];
-        self.states = *states;
-        self.stress = [[0.0; 4]; 4];
-        self.plastic_work = 0.0;
-        self.min_det = f64::NAN;
-        self.nodal_area = [0.0; 4];
+        *self = ElementOut::undefined(states);
     }
 
     /// Zero force and tangent, the states unchanged and `min_det` NaN: an element without a
@@ -139,13 +133,12 @@ pub fn element(
     }
     let xcur = &xcur;
     out.reset(states);
-    out.min_det = f64::INFINITY;
     // Centre quantities for F-bar.
     let (g0_ref, dj0_ref) = gradients(xref, [0.0, 0.0]);
     if dj0_ref <= 0.0 {
-        out.min_det = f64::NAN;
         return;
     }
+    out.min_det = f64::INFINITY;
     let f0 = deformation_gradient(disp, &g0_ref);
     let j0 = det(&f0);
     let (g0_cur, dj0_cur) = gradients(xcur, [0.0, 0.0]);
