@@ -37,6 +37,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!("nnz {}", lin.nnz());
     let b: Vec<f64> = (0..n).map(|i| ((i * 7919) % 101) as f64 - 50.0).collect();
     lin.factorise_preconditioner()?;
+    let t = Instant::now();
+    for _ in 0..reps {
+        lin.drop_preconditioner();
+        lin.factorise_preconditioner()?;
+    }
+    println!(
+        "GMRES preconditioner (f32 LDLT factorisation) {:.3} ms",
+        1e3 * t.elapsed().as_secs_f64() / reps as f64
+    );
     let mut x = b.clone();
     let t = Instant::now();
     for _ in 0..10 * reps {

@@ -255,7 +255,7 @@ impl Preconditioner {
         let factor_mem =
             MemBuffer::try_new(symbolic.factorize_numeric_ldlt_scratch::<f32>(Par::Seq, Default::default()))
                 .map_err(|e| SolveError(format!("LDLT scratch: {e:?}")))?;
-        let supernodes = Supernodes::of(&symbolic).ok_or_else(|| {
+        let supernodes = Supernodes::of(&symbolic, rayon::current_num_threads()).ok_or_else(|| {
             SolveError("the LDLT analysis is not supernodal on a fill-reducing ordering".into())
         })?;
         Ok(Preconditioner {

@@ -1148,4 +1148,81 @@ mod tests {
         }
         assert!(worst < 1e-4, "tangent vs finite differences: worst relative error {worst:.3e}");
     }
+
+    /// The ECAP tangent is the derivative of the residual on a mid-stroke state (psi = 45°,
+    /// 1 mm elements, 8 mm of stroke: the billet wraps the sharp inner vertex, contact on
+    /// both walls, plastic flow through the shear zone): `K v` against the central difference
+    /// of the residual along a random `v`, to 1e-6 of its norm. Newton's slow increments
+    /// are nodes passing the vertex (the contact law's kink), not an inconsistent tangent.
+    #[test]
+    fn ecap_tangent_matches_finite_differences_at_mid_stroke() {
+        let case = ecap_scene::resolve_case("fagan2012-psi45").unwrap();
+        let sc = &case.scene;
+        let h = 1.0;
+        let mesh = Mesh::billet(sc.billet_origin, sc.billet_width, sc.billet_length, h);
+        let constrained: Vec<usize> = mesh.sets.top.iter().map(|&n| 2 * n + 1).collect();
+        let model = Model {
+            mesh,
+            material: sc.material,
+            element: Element::Q4Fbar,
+            constrained: constrained.clone(),
+            obstacles: vec![Box::new(crate::contact::DieContact::new(sc.die.clone(), 0.0))],
+            penalty: 10.0 * sc.material.youngs_modulus / h,
+            gap_tolerance: 1e-6 * h,
+            loads: Vec::new(),
+            vertices: Vec::new(),
+        };
+        let mut s = Solver::new(model).unwrap();
+        let ctl = NewtonSettings {
+            tolerance: 1e-8,
+            max_iterations: 40,
+            line_search: true,
+            force_floor: 1e-6 * sc.material.yield_stress * sc.billet_width,
+            krylov: true,
+            step_limit: h / 20.0,
+        };
+        let ds = 0.25 * h;
+        for k in 1..=32 {
+            let prescribed = vec![-ds * k as f64; constrained.len()];
+            s.increment(&prescribed, if k > 1 { 1.0 } else { 0.0 }, &ctl).unwrap();
+        }
+        // Half-way into the next increment, off the converged state.
+        let u: Vec<f64> = s.u.iter().zip(&s.last_increment).map(|(u, du)| u + 0.5 * du).collect();
+        let active = s.evaluate(&u, true).unwrap().active;
+        assert!(active > 20, "only {active} nodes in contact");
+        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+        let v: Vec<f64> = (0..s.n_free)
+            .map(|_| {
+                seed ^= seed << 13;
+                seed ^= seed >> 7;
+                seed ^= seed << 17;
+                (seed % 2001) as f64 / 1000.0 - 1.0
+            })
+            .collect();
+        let mut kv = vec![0.0; s.n_free];
+        s.linear.apply(&v, &mut kv);
+        let eps = 1e-7;
+        let along = |t: f64| -> Vec<f64> {
+            let mut w = u.clone();
+            for (d, &e) in s.eq.iter().enumerate() {
+                if e != NONE {
+                    w[d] += t * v[e];
+                }
+            }
+            w
+        };
+        let (up, down) = (along(eps), along(-eps));
+        let ru = s.evaluate(&up, false).unwrap().residual.clone();
+        let rd = s.evaluate(&down, false).unwrap().residual.clone();
+        let (mut err, mut norm) = (0.0, 0.0);
+        for (d, &e) in s.eq.iter().enumerate() {
+            if e != NONE {
+                let fd = (ru[d] - rd[d]) / (2.0 * eps);
+                err += (fd - kv[e]).powi(2);
+                norm += fd * fd;
+            }
+        }
+        let rel = (err / norm).sqrt();
+        assert!(rel < 1e-6, "|K v - finite difference| / |finite difference| = {rel:.3e}");
+    }
 }

@@ -12,6 +12,7 @@
 //! each column once, contiguously, and run at memory speed.
 
 use faer::sparse::linalg::cholesky::{SymbolicCholesky, SymbolicCholeskyRaw};
+use rayon::prelude::*;
 
 /// The supernodal structure of one factor, in the compact form the solve reads.
 #[derive(Debug)]
@@ -26,12 +27,35 @@ pub(crate) struct Supernodes {
     pattern: Vec<u32>,
     /// One supernode's rows (`c + p`), gathered.
     local: Vec<f32>,
+    /// Disjoint subtrees of the elimination tree, in index order, solved side by side.
+    subtrees: Vec<Subtree>,
+    /// `x` as the backward sweep's subtrees read it outside themselves.
+    snapshot: Vec<f32>,
+}
+
+/// A subtree of the supernodal elimination tree: the supernodes `lo..hi` (a postorder
+/// numbers a subtree contiguously) and so the columns `col_lo..col_hi`, which no other
+/// supernode of the sweep's parallel phase touches.
+///
+/// Its forward sweep keeps its updates of rows outside it, in order, and adds them when the
+/// serial sweep reaches its place; the backward sweep solves it after every supernode above
+/// it. Each `x` entry thereby gets the operations of the serial sweep in the serial order:
+/// the result is bitwise the serial one, whatever the number of threads.
+#[derive(Debug)]
+struct Subtree {
+    lo: usize,
+    hi: usize,
+    col_lo: usize,
+    col_hi: usize,
+    local: Vec<f32>,
+    outside: Vec<(u32, f32)>,
 }
 
 impl Supernodes {
     /// The structure of `symbolic`; `None` unless it is supernodal with a fill-reducing
-    /// ordering, or too large for 32-bit offsets.
-    pub fn of(symbolic: &SymbolicCholesky<usize>) -> Option<Supernodes> {
+    /// ordering, or too large for 32-bit offsets. `threads` sets how many subtrees the
+    /// elimination tree is cut into (1: none).
+    pub fn of(symbolic: &SymbolicCholesky<usize>, threads: usize) -> Option<Supernodes> {
         let SymbolicCholeskyRaw::Supernodal(sn) = symbolic.raw() else { return None };
         let perm = symbolic.perm()?;
         if symbolic.len_val() > u32::MAX as usize {
@@ -43,46 +67,67 @@ impl Supernodes {
         let (row_ptr, counts) = (sn.col_ptr_for_row_idx(), sn.nnz_per_super());
         let mut pattern = Vec::new();
         let mut nodes = Vec::with_capacity(sn.n_supernodes() + 1);
-        let mut widest = 0;
         for s in 0..sn.n_supernodes() {
             let rows = &sn.row_idx()[row_ptr[s]..][..counts[s]];
             nodes.push([begin[s] as u32, (end[s] - begin[s]) as u32, vals[s] as u32, pattern.len() as u32]);
-            widest = widest.max(end[s] - begin[s] + rows.len());
             pattern.extend(rows.iter().map(|&r| r as u32));
         }
         nodes.push([symbolic.nrows() as u32, 0, vals[sn.n_supernodes()] as u32, pattern.len() as u32]);
+        let rows_of = |s: usize| (nodes[s][1] + nodes[s + 1][3] - nodes[s][3]) as usize;
+        let widest = (0..sn.n_supernodes()).map(rows_of).max().unwrap_or(0);
+        let subtrees = cut(&nodes, &pattern, threads)
+            .into_iter()
+            .map(|(lo, hi)| Subtree {
+                lo,
+                hi,
+                col_lo: nodes[lo][0] as usize,
+                col_hi: nodes[hi][0] as usize,
+                local: vec![0.0; (lo..hi).map(rows_of).max().unwrap_or(0)],
+                outside: Vec::new(),
+            })
+            .collect();
         Some(Supernodes {
             forward: narrow(fwd),
             inverse: narrow(inv),
             nodes,
             pattern,
             local: vec![0.0; widest],
+            subtrees,
+            snapshot: vec![0.0; symbolic.nrows()],
         })
     }
 
     /// `v = A⁻¹ v` with the factor values `l` (in faer's supernodal layout), through the
     /// single-precision work vector `x`.
     pub fn solve(&mut self, l: &[f32], v: &mut [f64], x: &mut [f32]) {
-        let Supernodes { forward, inverse, nodes, pattern, local } = self;
+        let Supernodes { forward, inverse, nodes, pattern, local, subtrees, snapshot } = self;
+        let (nodes, pattern) = (&*nodes, &*pattern);
         for (x, &f) in x.iter_mut().zip(forward.iter()) {
             *x = v[f as usize] as f32;
         }
-        for w in nodes.windows(2) {
-            let (start, c, pat, block) = node(w, pattern, l);
-            let r = c + pat.len();
-            let xs = &mut local[..r];
-            xs[..c].copy_from_slice(&x[start..start + c]);
-            xs[c..].fill(0.0);
-            // Forward: x_s = L_ss⁻¹ x_s, then the pattern rows gather -L_ps x_s.
-            for j in 0..c {
-                let xj = xs[j];
-                for (a, &lij) in xs[j + 1..].iter_mut().zip(&block[j * r + j + 1..(j + 1) * r]) {
-                    *a -= lij * xj;
-                }
+        // Forward: the subtrees side by side, then the supernodes above them in order, each
+        // subtree's updates of the rows outside it added at its place.
+        split(x, subtrees).into_par_iter().zip(subtrees.par_iter_mut()).for_each(|(xt, t)| {
+            let Subtree { lo, hi, col_lo, local, outside, .. } = t;
+            outside.clear();
+            for s in *lo..*hi {
+                forward_node(node(&nodes[s..], pattern, l), local, xt, *col_lo, |r, d| outside.push((r, d)));
             }
-            x[start..start + c].copy_from_slice(&xs[..c]);
-            for (&row, &d) in pat.iter().zip(&xs[c..]) {
-                x[row as usize] += d;
+        });
+        let mut s = 0;
+        let mut next = subtrees.iter().peekable();
+        while s + 1 < nodes.len() {
+            match next.next_if(|t| t.lo == s) {
+                Some(t) => {
+                    for &(r, d) in &t.outside {
+                        x[r as usize] += d;
+                    }
+                    s = t.hi;
+                }
+                None => {
+                    forward_node(node(&nodes[s..], pattern, l), local, x, 0, |_, _| unreachable!());
+                    s += 1;
+                }
             }
         }
         for w in nodes.windows(2) {
@@ -93,20 +138,27 @@ impl Supernodes {
                 x[start + j] *= block[j * r + j].recip();
             }
         }
-        for w in nodes.windows(2).rev() {
-            let (start, c, pat, block) = node(w, pattern, l);
-            let r = c + pat.len();
-            let xs = &mut local[..r];
-            xs[..c].copy_from_slice(&x[start..start + c]);
-            for (d, &row) in xs[c..].iter_mut().zip(pat) {
-                *d = x[row as usize];
+        // Backward: the supernodes above the subtrees from the last, then the subtrees side
+        // by side (each reads only itself and what is above it).
+        let mut s = nodes.len() - 1;
+        let mut prev = subtrees.iter().rev().peekable();
+        while s > 0 {
+            match prev.next_if(|t| t.hi == s) {
+                Some(t) => s = t.lo,
+                None => {
+                    s -= 1;
+                    backward_node(node(&nodes[s..], pattern, l), local, x, 0, |_| unreachable!());
+                }
             }
-            // Backward: x_j -= sum_{i > j} L_ij x_i, the columns of the block from the last.
-            for j in (0..c).rev() {
-                let (head, tail) = xs.split_at_mut(j + 1);
-                head[j] -= dot(&block[j * r + j + 1..(j + 1) * r], tail);
-            }
-            x[start..start + c].copy_from_slice(&xs[..c]);
+        }
+        if !subtrees.is_empty() {
+            snapshot.copy_from_slice(x);
+            let above = &*snapshot;
+            split(x, subtrees).into_par_iter().zip(subtrees.par_iter_mut()).for_each(|(xt, t)| {
+                for s in (t.lo..t.hi).rev() {
+                    backward_node(node(&nodes[s..], pattern, l), &mut t.local, xt, t.col_lo, |r| above[r]);
+                }
+            });
         }
         for (v, &i) in v.iter_mut().zip(inverse.iter()) {
             *v = f64::from(x[i as usize]);
@@ -114,7 +166,7 @@ impl Supernodes {
     }
 }
 
-/// The supernode opening the window `w` of [`Supernodes::nodes`]: its first column, its
+/// The supernode opening `w` (a window of [`Supernodes::nodes`]): its first column, its
 /// number of columns, its pattern and its block of the factor values `l`.
 #[inline(always)]
 fn node<'a>(w: &[[u32; 4]], pattern: &'a [u32], l: &'a [f32]) -> (usize, usize, &'a [u32], &'a [f32]) {
@@ -122,8 +174,150 @@ fn node<'a>(w: &[[u32; 4]], pattern: &'a [u32], l: &'a [f32]) -> (usize, usize, 
     (start as usize, c as usize, &pattern[pat as usize..pat_end as usize], &l[val as usize..val_end as usize])
 }
 
+/// The forward sweep of one supernode on `x`, the columns from `base` on: `x_s = L_ss⁻¹ x_s`,
+/// then `x_p -= L_ps x_s`, the rows of the pattern past `x` going to `outside` instead.
+#[inline(always)]
+fn forward_node(
+    (start, c, pat, block): (usize, usize, &[u32], &[f32]),
+    local: &mut [f32],
+    x: &mut [f32],
+    base: usize,
+    mut outside: impl FnMut(u32, f32),
+) {
+    let r = c + pat.len();
+    let (xs, s0) = (&mut local[..r], start - base);
+    xs[..c].copy_from_slice(&x[s0..s0 + c]);
+    xs[c..].fill(0.0);
+    for j in 0..c {
+        let xj = xs[j];
+        for (a, &lij) in xs[j + 1..].iter_mut().zip(&block[j * r + j + 1..(j + 1) * r]) {
+            *a -= lij * xj;
+        }
+    }
+    x[s0..s0 + c].copy_from_slice(&xs[..c]);
+    let end = base + x.len();
+    for (&row, &d) in pat.iter().zip(&xs[c..]) {
+        if (row as usize) < end {
+            x[row as usize - base] += d;
+        } else {
+            outside(row, d);
+        }
+    }
+}
+
+/// The backward sweep of one supernode on `x`, the columns from `base` on:
+/// `x_j -= sum_{i > j} L_ij x_i` from the last column, the rows of the pattern past `x`
+/// read from `outside`.
+#[inline(always)]
+fn backward_node(
+    (start, c, pat, block): (usize, usize, &[u32], &[f32]),
+    local: &mut [f32],
+    x: &mut [f32],
+    base: usize,
+    outside: impl Fn(usize) -> f32,
+) {
+    let r = c + pat.len();
+    let (xs, s0) = (&mut local[..r], start - base);
+    let end = base + x.len();
+    xs[..c].copy_from_slice(&x[s0..s0 + c]);
+    for (d, &row) in xs[c..].iter_mut().zip(pat) {
+        *d = if (row as usize) < end { x[row as usize - base] } else { outside(row as usize) };
+    }
+    for j in (0..c).rev() {
+        let (head, tail) = xs.split_at_mut(j + 1);
+        head[j] -= dot(&block[j * r + j + 1..(j + 1) * r], tail);
+    }
+    x[s0..s0 + c].copy_from_slice(&xs[..c]);
+}
+
+/// The columns of each subtree, as disjoint mutable parts of `x`.
+fn split<'a>(mut x: &'a mut [f32], subtrees: &[Subtree]) -> Vec<&'a mut [f32]> {
+    let mut parts = Vec::with_capacity(subtrees.len());
+    let mut at = 0;
+    for t in subtrees {
+        let (_, rest) = std::mem::take(&mut x).split_at_mut(t.col_lo - at);
+        let (part, rest) = rest.split_at_mut(t.col_hi - t.col_lo);
+        parts.push(part);
+        x = rest;
+        at = t.col_hi;
+    }
+    parts
+}
+
+/// Disjoint subtrees `lo..hi` of the supernodal elimination tree (in index order) to solve
+/// on `threads` threads: from the roots, the heaviest subtree (by factor entries) is split
+/// into its children, its root joining the serial part, as long as that lowers the serial
+/// part plus the longest thread's share (greedy, largest first). Empty for one thread or a
+/// numbering that is not a postorder.
+fn cut(nodes: &[[u32; 4]], pattern: &[u32], threads: usize) -> Vec<(usize, usize)> {
+    let ns = nodes.len() - 1;
+    if threads < 2 || ns < 2 {
+        return Vec::new();
+    }
+    let mut of_col = vec![0usize; nodes[ns][0] as usize];
+    for s in 0..ns {
+        of_col[nodes[s][0] as usize..nodes[s + 1][0] as usize].fill(s);
+    }
+    let parent: Vec<Option<usize>> = (0..ns)
+        .map(|s| {
+            pattern[nodes[s][3] as usize..nodes[s + 1][3] as usize].iter().min().map(|&r| of_col[r as usize])
+        })
+        .collect();
+    let mut work: Vec<f64> = (0..ns)
+        .map(|s| f64::from(nodes[s][1]) * f64::from(nodes[s][1] + nodes[s + 1][3] - nodes[s][3]))
+        .collect();
+    let (mut first, mut children) = ((0..ns).collect::<Vec<_>>(), vec![Vec::new(); ns]);
+    let mut size = vec![1usize; ns];
+    for s in 0..ns {
+        if let Some(p) = parent[s] {
+            if p <= s {
+                return Vec::new();
+            }
+            children[p].push(s);
+            first[p] = first[p].min(first[s]);
+            size[p] += size[s];
+            work[p] += work[s];
+        }
+    }
+    if (0..ns).any(|s| first[s] + size[s] != s + 1) {
+        return Vec::new();
+    }
+    let own = |s: usize| f64::from(nodes[s][1]) * f64::from(nodes[s][1] + nodes[s + 1][3] - nodes[s][3]);
+    let makespan = |set: &[usize]| {
+        let mut w: Vec<f64> = set.iter().map(|&s| work[s]).collect();
+        w.sort_by(|a, b| b.total_cmp(a));
+        let mut load = vec![0.0f64; threads];
+        for x in w {
+            let k = (0..threads).min_by(|&i, &j| load[i].total_cmp(&load[j])).unwrap_or(0);
+            load[k] += x;
+        }
+        load.into_iter().fold(0.0, f64::max)
+    };
+    let mut set: Vec<usize> = (0..ns).filter(|&s| parent[s].is_none()).collect();
+    let mut serial = 0.0;
+    let mut best = (makespan(&set), set.clone());
+    for _ in 0..4 * ns.min(256) {
+        let Some(k) = (0..set.len())
+            .filter(|&k| !children[set[k]].is_empty())
+            .max_by(|&i, &j| work[set[i]].total_cmp(&work[set[j]]))
+        else {
+            break;
+        };
+        let s = set.swap_remove(k);
+        serial += own(s);
+        set.extend(&children[s]);
+        let cost = serial + makespan(&set);
+        if cost < best.0 {
+            best = (cost, set.clone());
+        }
+    }
+    let mut cut: Vec<(usize, usize)> = best.1.iter().map(|&s| (first[s], s + 1)).collect();
+    cut.sort_unstable();
+    if cut.len() < 2 { Vec::new() } else { cut }
+}
+
 /// `a · b` in eight partial sums (so that it vectorises).
-#[inline]
+#[inline(always)]
 fn dot(a: &[f32], b: &[f32]) -> f32 {
     let mut acc = [0.0f32; 8];
     let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
@@ -201,7 +395,7 @@ mod tests {
                 Default::default(),
             )
             .unwrap();
-        let mut sn = Supernodes::of(&symbolic).expect("supernodal with an ordering");
+        let mut sn = Supernodes::of(&symbolic, 1).expect("supernodal with an ordering");
         assert!(sn.nodes.windows(2).any(|w| w[0][1] > 4), "some supernodes are wide");
 
         let b: Vec<f64> = (0..n).map(|_| u()).collect();
@@ -230,5 +424,24 @@ mod tests {
         let res = ax.iter().zip(&b).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt();
         let bn = b.iter().map(|v| v * v).sum::<f64>().sqrt();
         assert!(res <= 1e-4 * bn, "relative residual {:.2e}", res / bn);
+
+        // Cut into subtrees for 2, 3 and 8 threads and solved on pools of 1 to 3 threads:
+        // bitwise the serial sweep.
+        for (cut_for, pool) in [(2, 2), (3, 3), (8, 2), (2, 1)] {
+            let mut par = Supernodes::of(&symbolic, cut_for).unwrap();
+            assert!(par.subtrees.len() >= 2, "{cut_for} threads: {} subtrees", par.subtrees.len());
+            let inside: usize = par.subtrees.iter().map(|t| t.hi - t.lo).sum();
+            assert!(inside * 2 > par.nodes.len(), "most supernodes lie in the subtrees");
+            let mut got = b.clone();
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(pool)
+                .build()
+                .unwrap()
+                .install(|| par.solve(&values, &mut got, &mut vec![0.0; n]));
+            assert!(
+                got.iter().zip(&ours).all(|(g, o)| g.to_bits() == o.to_bits()),
+                "cut for {cut_for}, pool {pool}"
+            );
+        }
     }
 }
