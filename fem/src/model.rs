@@ -221,6 +221,28 @@ struct PistonFace {
     adjacent: Vec<Vec<(usize, usize)>>,
 }
 
+/// The nodes on an edge that only one cell has, ascending: the contact candidates. An
+/// interior node reaches a wall only after an element between it and the boundary has
+/// turned inside out, which the assembly stops on, so the walls need not query it (a
+/// fortieth of the nodes at 0.25 mm).
+fn boundary_nodes(mesh: &Mesh) -> Vec<usize> {
+    let mut edges: Vec<[usize; 2]> = mesh
+        .cells
+        .iter()
+        .flat_map(|c| (0..4).map(move |k| [c[k].min(c[(k + 1) % 4]), c[k].max(c[(k + 1) % 4])]))
+        .collect();
+    edges.sort_unstable();
+    let mut on = vec![false; mesh.nodes.len()];
+    for (k, e) in edges.iter().enumerate() {
+        let shared = (k > 0 && edges[k - 1] == *e) || edges.get(k + 1) == Some(e);
+        if !shared {
+            on[e[0]] = true;
+            on[e[1]] = true;
+        }
+    }
+    (0..mesh.nodes.len()).filter(|&n| on[n]).collect()
+}
+
 /// The solver: owns the model, the converged state and the linear system.
 pub struct Solver {
     model: Model,
@@ -231,6 +253,8 @@ pub struct Solver {
     linear: LinearSystem,
     elem_pos: Vec<usize>,
     node_pos: Vec<[usize; 4]>,
+    /// The contact candidates: the mesh's boundary nodes, ascending ([`boundary_nodes`]).
+    contact_nodes: Vec<usize>,
     /// Boundary edges `(a, b)` of the counter-clockwise loop and their 4x4 value positions.
     edges: Vec<([usize; 2], [usize; 16])>,
     /// Depth up to which a vertex indents an edge: half the shortest reference edge, mm.
@@ -348,6 +372,7 @@ impl Solver {
                 p
             })
             .collect();
+        let contact_nodes = boundary_nodes(&model.mesh);
         let boundary = &model.mesh.sets.boundary;
         let edges = if model.vertices.is_empty() { 0 } else { boundary.len() };
         let edges: Vec<([usize; 2], [usize; 16])> = (0..edges)
@@ -382,6 +407,7 @@ impl Solver {
             linear,
             elem_pos,
             node_pos,
+            contact_nodes,
             edges,
             vertex_reach,
             u: vec![0.0; ndof],
@@ -491,7 +517,9 @@ impl Solver {
         let (k, tol) = (self.model.penalty, self.model.gap_tolerance);
         let no = self.model.obstacles.len();
         let mut total = 0.0;
-        for (n, x) in self.positions().into_iter().enumerate() {
+        let positions = self.positions();
+        for &n in &self.contact_nodes {
+            let x = positions[n];
             for (o, ob) in self.model.obstacles.iter().enumerate() {
                 if let Some((d, _, _)) = penalty(ob.as_ref(), x, k, tol) {
                     total += 0.5 * k * (d + tol).powi(2);
@@ -591,7 +619,7 @@ impl Solver {
         for &(d, f) in &self.model.loads {
             residual[d] -= self.load_factor * f;
         }
-        for n in 0..mesh.nodes.len() {
+        for &n in &self.contact_nodes {
             let x = [mesh.nodes[n][0] + u[2 * n], mesh.nodes[n][1] + u[2 * n + 1]];
             for (o, ob) in self.model.obstacles.iter().enumerate() {
                 if let Some((d, f, t)) = penalty(ob.as_ref(), x, self.model.penalty, self.model.gap_tolerance)
@@ -1040,6 +1068,16 @@ mod tests {
             yield_stress: 400.0,
             hardening_modulus: 0.0,
         }
+    }
+
+    /// The contact candidates of a structured rectangle are its boundary loop, ascending.
+    #[test]
+    fn boundary_nodes_are_the_rectangles_loop() {
+        let mesh = Mesh::rectangle([0.0, 0.0], 3.0, 2.0, 6, 4);
+        let mut expect = mesh.sets.boundary.clone();
+        expect.sort_unstable();
+        assert_eq!(boundary_nodes(&mesh), expect);
+        assert_eq!(expect.len(), 2 * (6 + 4));
     }
 
     /// A Newton step longer than the limit is scaled to it in its longest component, the
