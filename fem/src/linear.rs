@@ -28,6 +28,9 @@ pub const PARALLEL_DOFS: usize = 16_000;
 /// reusable symbolic LU factorisation with its numeric storage.
 pub struct LinearSystem {
     matrix: SparseColMat<usize, f64>,
+    /// The pattern's row indices in 32 bits, for the product GMRES takes every iteration
+    /// (a third fewer bytes than faer's `usize` ones).
+    rows: Vec<u32>,
     symbolic: SymbolicLu<usize>,
     numeric: NumericLu<usize, f64>,
     factored: bool,
@@ -82,8 +85,15 @@ impl LinearSystem {
                 .map_err(|e| SolveError(format!("LU scratch: {e:?}")))?;
         let solve_mem = MemBuffer::try_new(symbolic.solve_in_place_scratch::<f64>(1, Par::Seq))
             .map_err(|e| SolveError(format!("solve scratch: {e:?}")))?;
+        let rows = matrix
+            .row_idx()
+            .iter()
+            .map(|&r| u32::try_from(r))
+            .collect::<Result<_, _>>()
+            .map_err(|_| SolveError(format!("{n} unknowns exceed 32-bit row indices")))?;
         Ok(LinearSystem {
             matrix,
+            rows,
             symbolic,
             numeric: NumericLu::new(),
             factored: false,
@@ -150,7 +160,7 @@ impl LinearSystem {
 impl LinearSystem {
     /// `y = A x` with the current values.
     pub fn apply(&self, x: &[f64], y: &mut [f64]) {
-        mul(&self.matrix, x, y);
+        mul(&self.matrix, &self.rows, x, y);
     }
 
     /// Factorises the symmetric part of the current values (the preconditioner).
@@ -195,7 +205,7 @@ impl LinearSystem {
         rtol: f64,
         max_iterations: usize,
     ) -> Result<usize, crate::gmres::NotConverged> {
-        let Self { matrix, preconditioner, .. } = self;
+        let Self { matrix, rows, preconditioner, .. } = self;
         let Some(preconditioner) = preconditioner.as_mut().filter(|p| p.factored) else {
             return Err(crate::gmres::NotConverged { relative_residual: f64::NAN, iterations: 0 });
         };
@@ -205,7 +215,7 @@ impl LinearSystem {
             rtol,
             max_iterations,
             max_iterations,
-            |v, y| mul(matrix, v, y),
+            |v, y| mul(matrix, rows, v, y),
             |v| preconditioner.apply(v),
         )?;
         if x.iter().all(|v| v.is_finite()) {
@@ -216,13 +226,14 @@ impl LinearSystem {
     }
 }
 
-/// `y = A x` for a column-major sparse matrix.
-fn mul(a: &SparseColMat<usize, f64>, x: &[f64], y: &mut [f64]) {
+/// `y = A x` for a column-major sparse matrix, `rows` its row indices.
+fn mul(a: &SparseColMat<usize, f64>, rows: &[u32], x: &[f64], y: &mut [f64]) {
     y.fill(0.0);
-    let (cp, ri, v) = (a.col_ptr(), a.row_idx(), a.val());
+    let (cp, v) = (a.col_ptr(), a.val());
     for (c, &xc) in x.iter().enumerate() {
-        for k in cp[c]..cp[c + 1] {
-            y[ri[k]] += v[k] * xc;
+        let col = cp[c]..cp[c + 1];
+        for (&r, &a) in rows[col.clone()].iter().zip(&v[col]) {
+            y[r as usize] += a * xc;
         }
     }
 }

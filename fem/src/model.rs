@@ -21,6 +21,8 @@ use rayon::prelude::*;
 use std::sync::{Arc, Mutex};
 
 const NONE: usize = usize::MAX;
+/// No value position in [`Solver::elem_pos`] (a constrained row or column).
+const NO_POS: u32 = u32::MAX;
 
 /// The problem: mesh, material, element, prescribed dofs and rigid obstacles.
 pub struct Model {
@@ -251,7 +253,9 @@ pub struct Solver {
     eq: Vec<usize>,
     n_free: usize,
     linear: LinearSystem,
-    elem_pos: Vec<usize>,
+    /// Each element's 8x8 value positions in the tangent, row-major (32 bits: the serial
+    /// scatter streams them every evaluation).
+    elem_pos: Vec<u32>,
     node_pos: Vec<[usize; 4]>,
     /// The contact candidates: the mesh's boundary nodes, ascending ([`boundary_nodes`]).
     contact_nodes: Vec<usize>,
@@ -347,13 +351,19 @@ impl Solver {
             }
         }
         let linear = LinearSystem::new(n_free, &pairs).map_err(|e| crate::FemError::Settings(e.0))?;
-        let mut elem_pos = vec![NONE; model.mesh.cells.len() * 64];
+        if linear.nnz() >= NO_POS as usize {
+            return Err(crate::FemError::Settings(format!(
+                "{} tangent entries exceed 32-bit positions",
+                linear.nnz()
+            )));
+        }
+        let mut elem_pos = vec![NO_POS; model.mesh.cells.len() * 64];
         for (e, c) in model.mesh.cells.iter().enumerate() {
             for a in 0..8 {
                 for b in 0..8 {
                     let (r, s) = (eq[2 * c[a / 2] + a % 2], eq[2 * c[b / 2] + b % 2]);
                     if r != NONE && s != NONE {
-                        elem_pos[e * 64 + a * 8 + b] = linear.position(r, s).unwrap_or(NONE);
+                        elem_pos[e * 64 + a * 8 + b] = linear.position(r, s).map_or(NO_POS, |p| p as u32);
                     }
                 }
             }
@@ -597,8 +607,8 @@ impl Solver {
                 for a in 0..8 {
                     for b in 0..8 {
                         let p = pos[a * 8 + b];
-                        if p != NONE {
-                            vals[p] += out.stiffness[a][b];
+                        if p != NO_POS {
+                            vals[p as usize] += out.stiffness[a][b];
                         }
                     }
                 }
@@ -720,8 +730,8 @@ impl Solver {
                         let row = &outs[e].stiffness[2 * i + 1];
                         let pos = &self.elem_pos[e * 64 + 16 * i..e * 64 + 16 * i + 8];
                         for b in 0..8 {
-                            if pos[b] != NONE {
-                                vals[pos[b]] += m * row[b];
+                            if pos[b] != NO_POS {
+                                vals[pos[b] as usize] += m * row[b];
                             }
                         }
                     }
