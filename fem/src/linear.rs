@@ -59,9 +59,6 @@ struct Preconditioner {
     work: Vec<f32>,
     factored: bool,
     factor_mem: MemBuffer,
-    /// The factorisation's parallelism: the rayon pool from [`PARALLEL_DOFS`] unknowns on
-    /// (faer's supernodal `LDLᵀ` gives the same bits on any number of threads, tested).
-    par: Par,
 }
 
 /// Why a solve failed.
@@ -266,9 +263,8 @@ impl Preconditioner {
             },
         )
         .map_err(|e| SolveError(format!("symbolic LDLT: {e:?}")))?;
-        let par = if n >= PARALLEL_DOFS { Par::rayon(0) } else { Par::Seq };
         let factor_mem =
-            MemBuffer::try_new(symbolic.factorize_numeric_ldlt_scratch::<f32>(par, Default::default()))
+            MemBuffer::try_new(symbolic.factorize_numeric_ldlt_scratch::<f32>(Par::Seq, Default::default()))
                 .map_err(|e| SolveError(format!("LDLT scratch: {e:?}")))?;
         let supernodes = Supernodes::of(&symbolic, rayon::current_num_threads()).ok_or_else(|| {
             SolveError("the LDLT analysis is not supernodal on a fill-reducing ordering".into())
@@ -282,7 +278,6 @@ impl Preconditioner {
             symbolic,
             factored: false,
             factor_mem,
-            par,
         })
     }
 
@@ -298,7 +293,7 @@ impl Preconditioner {
                 faer::sparse::SparseColMatRef::new(matrix.symbolic(), &self.symmetric),
                 faer::Side::Lower,
                 LdltRegularization::default(),
-                self.par,
+                Par::Seq,
                 MemStack::new(&mut self.factor_mem),
                 Default::default(),
             )

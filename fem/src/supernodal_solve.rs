@@ -337,14 +337,17 @@ mod tests {
     use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
     use faer::sparse::linalg::SupernodalThreshold;
     use faer::sparse::linalg::cholesky::{
-        CholeskySymbolicParams, LdltRef, SymbolicCholesky, SymmetricOrdering, factorize_symbolic_cholesky,
+        CholeskySymbolicParams, LdltRef, SymmetricOrdering, factorize_symbolic_cholesky,
     };
     use faer::sparse::{SparseColMat, Triplet};
     use faer::{Conj, Par};
 
-    /// The 2D Q4-like pattern of an `m x m` node grid with two unknowns a node (a symmetric
-    /// positive definite operator with random couplings) and its supernodal analysis.
-    fn grid(m: usize) -> (SparseColMat<usize, f32>, SymbolicCholesky<usize>) {
+    /// On the 2D Q4-like pattern of an `m x m` node grid with two unknowns a node (a
+    /// symmetric positive definite operator with random couplings), the solve gives faer's
+    /// supernodal `LDLᵀ` solve to single-precision round-off, and inverts the operator.
+    #[test]
+    fn solves_as_faer_does() {
+        let m = 30;
         let n = 2 * m * m;
         let mut seed = 7u64;
         let mut u = || {
@@ -378,39 +381,20 @@ mod tests {
             },
         )
         .unwrap();
-        (a, symbolic)
-    }
-
-    /// faer's supernodal `LDLᵀ` of `a` on `par`.
-    fn factor(a: &SparseColMat<usize, f32>, symbolic: &SymbolicCholesky<usize>, par: Par) -> Vec<f32> {
         let mut values = vec![0.0f32; symbolic.len_val()];
-        let mut mem = MemBuffer::new(symbolic.factorize_numeric_ldlt_scratch::<f32>(par, Default::default()));
+        let mut mem =
+            MemBuffer::new(symbolic.factorize_numeric_ldlt_scratch::<f32>(Par::Seq, Default::default()));
         symbolic
             .factorize_numeric_ldlt(
                 &mut values,
                 a.as_ref(),
                 faer::Side::Lower,
                 LdltRegularization::default(),
-                par,
+                Par::Seq,
                 MemStack::new(&mut mem),
                 Default::default(),
             )
             .unwrap();
-        values
-    }
-
-    /// On the grid, the solve gives faer's supernodal `LDLᵀ` solve to single-precision
-    /// round-off, and inverts the operator.
-    #[test]
-    fn solves_as_faer_does() {
-        let (a, symbolic) = grid(30);
-        let n = a.nrows();
-        let values = factor(&a, &symbolic, Par::Seq);
-        let mut seed = 11u64;
-        let mut u = || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
         let mut sn = Supernodes::of(&symbolic, 1).expect("supernodal with an ordering");
         assert!(sn.nodes.windows(2).any(|w| w[0][1] > 4), "some supernodes are wide");
 
@@ -457,24 +441,6 @@ mod tests {
             assert!(
                 got.iter().zip(&ours).all(|(g, o)| g.to_bits() == o.to_bits()),
                 "cut for {cut_for}, pool {pool}"
-            );
-        }
-    }
-
-    /// faer's supernodal `LDLᵀ` gives the same bits on 2 and 3 threads as sequentially (24k
-    /// unknowns, where the preconditioner factorises on the pool): what keeps the FEM's results
-    /// independent of the thread count.
-    #[test]
-    fn parallel_factorisation_is_bitwise_the_sequential_one() {
-        let (a, symbolic) = grid(110);
-        assert!(a.nrows() >= crate::linear::PARALLEL_DOFS);
-        let serial = factor(&a, &symbolic, Par::Seq);
-        for threads in [2, 3] {
-            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-            let par = pool.install(|| factor(&a, &symbolic, Par::rayon(threads)));
-            assert!(
-                serial.iter().zip(&par).all(|(s, p)| s.to_bits() == p.to_bits()),
-                "{threads} threads: the factor differs"
             );
         }
     }
