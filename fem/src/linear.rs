@@ -9,6 +9,8 @@
 //! `examples/fem_linear.rs`). The ECAP run solves by GMRES ([`crate::gmres`]) instead,
 //! preconditioned by the single-precision supernodal `LDLᵀ` of the symmetric part
 //! `(A + Aᵀ)/2` on an AMD ordering (a fifth of the LU's cost at 24k dofs), built on first use.
+//! It factorises sequentially: faer's parallel supernodal `LDLᵀ` was slower on two cores (24k
+//! unknowns 25–37 against 17–19 ms, 97k 162 against 86 ms).
 
 use crate::supernodal_solve::Supernodes;
 use faer::dyn_stack::{MemBuffer, MemStack};
