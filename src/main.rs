@@ -305,7 +305,17 @@ enum CacheAction {
     },
 }
 
+/// A closed reader of stdout (`ecap-bench cache list | head`) ends the process quietly, as
+/// SIGPIPE's default action does for other tools: Rust ignores the signal, so `println!`
+/// would panic on the broken pipe instead.
+fn end_quietly_on_broken_pipe() {
+    let always = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(true));
+    // Without the handler (it cannot fail for SIGPIPE) a broken pipe only panics as before.
+    let _ = signal_hook::flag::register_conditional_default(signal_hook::consts::SIGPIPE, always);
+}
+
 fn main() -> ExitCode {
+    end_quietly_on_broken_pipe();
     let cli = Cli::parse();
     match dispatch(cli) {
         Ok(code) => code,

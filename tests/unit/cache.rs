@@ -193,3 +193,22 @@ fn adopted_runs_are_reproduced_bit_for_bit_first() {
     assert!(adopted.iter().all(|e| e.adopted_from.as_deref() == Some(old)));
     assert!(listed.iter().filter(|l| l.entry.as_ref().is_ok_and(|e| e.revision != old)).all(|l| l.current()));
 }
+
+/// A reader that closes stdout early (`ecap-bench cache list | head -3`) ends the command
+/// without a panic or a backtrace: it printed "failed printing to stdout: Broken pipe".
+/// The reader closes before the command's first line (its start-up takes milliseconds).
+#[test]
+fn stdout_into_a_closed_pipe_ends_without_a_panic() {
+    for _ in 0..3 {
+        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_ecap-bench"))
+            .args(["check", "fagan2012-psi45"])
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        drop(child.stdout.take());
+        let out = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!err.contains("panicked") && !err.contains("backtrace"), "{err}");
+    }
+}
