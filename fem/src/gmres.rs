@@ -1,7 +1,8 @@
 //! Restarted GMRES with right preconditioning (Saad & Schultz, SIAM J Sci Stat Comput 7
 //! (1986) 856): minimises `|b - A M⁻¹ y|` over the Krylov space of `A M⁻¹`, then `x = M⁻¹ y`,
 //! so the residual it stops on is the true one, `|b - A x| <= rtol |b|`. Modified
-//! Gram–Schmidt with Givens rotations; sequential, so results do not depend on threads.
+//! Gram–Schmidt with Givens rotations; sequential, so results do not depend on threads. The
+//! preconditioned basis is kept, so `k` iterations apply `M⁻¹` `k` times, not `k + 1`.
 
 /// Why GMRES stopped without reaching its tolerance.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -16,15 +17,30 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
+/// The vectors of [`solve`], kept between solves so that a Newton run allocates them once.
+#[derive(Debug, Default)]
+pub struct Workspace {
+    /// Krylov basis `v_0, v_1, …`, grown as needed (most solves use a few of the `m + 1`).
+    v: Vec<Vec<f64>>,
+    /// The preconditioned basis `z_k = M⁻¹ v_k`, so that `x = Z y` needs no last `M⁻¹`
+    /// (the flexible form of Saad, SIAM J Sci Comput 14 (1993) 461, for a fixed `M`).
+    z: Vec<Vec<f64>>,
+    /// Residual `b - A x` and product `A x`.
+    r: Vec<f64>,
+    ax: Vec<f64>,
+}
+
 /// Solves `A x = b` from `x = 0`: `apply(v, out)` sets `out = A v`, `precondition(v)`
 /// replaces `v` by `M⁻¹ v`. At most `max_iterations` in all, restarting every `restart`.
 /// Returns the iterations used.
+#[allow(clippy::too_many_arguments)]
 pub fn solve(
     b: &[f64],
     x: &mut [f64],
     rtol: f64,
     restart: usize,
     max_iterations: usize,
+    ws: &mut Workspace,
     mut apply: impl FnMut(&[f64], &mut [f64]),
     mut precondition: impl FnMut(&mut [f64]),
 ) -> Result<usize, NotConverged> {
@@ -35,23 +51,29 @@ pub fn solve(
         return Ok(0);
     }
     let m = restart.max(1);
-    // Krylov basis, grown as needed (most solves use a few vectors of the `m + 1`).
-    let mut v: Vec<Vec<f64>> = vec![vec![0.0; n]];
-    let mut z = vec![0.0; n];
+    let Workspace { v, z: zs, r, ax: z } = ws;
+    for w in v.iter_mut().chain(zs.iter_mut()) {
+        w.resize(n, 0.0);
+    }
+    if v.is_empty() {
+        v.push(vec![0.0; n]);
+    }
+    r.clear();
+    r.extend_from_slice(b);
+    z.resize(n, 0.0);
     let mut h = vec![vec![0.0; m]; m + 1];
     let (mut cs, mut sn, mut g) = (vec![0.0; m], vec![0.0; m], vec![0.0; m + 1]);
-    let mut r = b.to_vec();
     let mut total = 0;
     let mut rel = 1.0;
     while total < max_iterations {
         // r = b - A x (x = 0 on the first cycle).
         if total > 0 {
-            apply(x, &mut z);
+            apply(x, z);
             for i in 0..n {
                 r[i] = b[i] - z[i];
             }
         }
-        let beta = dot(&r, &r).sqrt();
+        let beta = dot(r, r).sqrt();
         rel = beta / bnorm;
         if rel <= rtol {
             return Ok(total);
@@ -65,14 +87,17 @@ pub fn solve(
         while k < m && total < max_iterations {
             total += 1;
             // w = A M⁻¹ v_k, orthogonalised against v_0..v_k.
-            z.copy_from_slice(&v[k]);
-            precondition(&mut z);
+            if zs.len() < k + 1 {
+                zs.push(vec![0.0; n]);
+            }
+            zs[k].copy_from_slice(&v[k]);
+            precondition(&mut zs[k]);
             if v.len() < k + 2 {
                 v.push(vec![0.0; n]);
             }
             let (head, tail) = v.split_at_mut(k + 1);
             let w = &mut tail[0];
-            apply(&z, w);
+            apply(&zs[k], w);
             for (j, vj) in head.iter().enumerate() {
                 let hj = dot(w, vj);
                 h[j][k] = hj;
@@ -104,26 +129,22 @@ pub fn solve(
                 break;
             }
         }
-        // y = H⁻¹ g (upper triangular), x += M⁻¹ V y.
+        // y = H⁻¹ g (upper triangular), x += M⁻¹ V y = Z y.
         let mut y = vec![0.0; k];
         for i in (0..k).rev() {
             let s: f64 = (i + 1..k).map(|j| h[i][j] * y[j]).sum();
             y[i] = (g[i] - s) / h[i][i];
         }
-        z.fill(0.0);
-        for (j, yj) in y.iter().enumerate() {
-            for (zi, vi) in z.iter_mut().zip(&v[j]) {
-                *zi += yj * vi;
+        for (yj, zj) in y.iter().zip(zs.iter()) {
+            for (xi, zi) in x.iter_mut().zip(zj) {
+                *xi += yj * zi;
             }
-        }
-        precondition(&mut z);
-        for (xi, zi) in x.iter_mut().zip(&z) {
-            *xi += zi;
         }
         if rel <= rtol {
             // The rotated estimate can drift from the true residual: confirm it.
-            apply(x, &mut z);
-            let true_rel = b.iter().zip(&z).map(|(bi, zi)| (bi - zi).powi(2)).sum::<f64>().sqrt() / bnorm;
+            apply(x, z);
+            let true_rel =
+                b.iter().zip(z.iter()).map(|(bi, zi)| (bi - zi).powi(2)).sum::<f64>().sqrt() / bnorm;
             if true_rel <= rtol * 10.0 {
                 return Ok(total);
             }
@@ -140,8 +161,9 @@ pub fn solve(
 mod tests {
     use super::*;
 
-    /// A non-symmetric tridiagonal system solved to 1e-12 with and without a Jacobi
-    /// preconditioner, restarted, against its known solution.
+    /// A non-symmetric tridiagonal system solved to 1e-12 with a Jacobi preconditioner,
+    /// restarted, against its known solution; a workspace left by a longer solve gives the
+    /// same bits as a fresh one.
     #[test]
     fn solves_a_nonsymmetric_system() {
         let n = 200;
@@ -155,15 +177,17 @@ mod tests {
         let exact: Vec<f64> = (0..n).map(|i| (0.1 * i as f64).sin()).collect();
         let mut b = vec![0.0; n];
         apply(&exact, &mut b);
-        for restart in [10, 50] {
+        let diag: Vec<f64> = (0..n).map(|i| 3.0 + 0.01 * i as f64).collect();
+        let jacobi = |v: &mut [f64]| v.iter_mut().zip(&diag).for_each(|(a, d)| *a /= d);
+        let mut kept = Workspace::default();
+        for restart in [50, 10] {
             let mut x = vec![0.0; n];
-            let diag: Vec<f64> = (0..n).map(|i| 3.0 + 0.01 * i as f64).collect();
-            let its = solve(&b, &mut x, 1e-12, restart, 500, apply, |v| {
-                v.iter_mut().zip(&diag).for_each(|(a, d)| *a /= d)
-            })
-            .unwrap();
+            let its = solve(&b, &mut x, 1e-12, restart, 500, &mut kept, apply, jacobi).unwrap();
             let err = x.iter().zip(&exact).map(|(a, e)| (a - e).abs()).fold(0.0, f64::max);
             assert!(err < 1e-10, "restart {restart}: error {err} after {its} iterations");
+            let mut fresh = vec![0.0; n];
+            solve(&b, &mut fresh, 1e-12, restart, 500, &mut Workspace::default(), apply, jacobi).unwrap();
+            assert_eq!(x, fresh, "restart {restart}");
         }
     }
 }

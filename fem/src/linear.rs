@@ -41,6 +41,8 @@ pub struct LinearSystem {
     par: Par,
     /// Built on the first Krylov solve: LU-only models never pay for its analysis.
     preconditioner: Option<Preconditioner>,
+    /// GMRES's vectors, reused by every solve.
+    krylov: crate::gmres::Workspace,
 }
 
 /// `LDLᵀ` of the symmetric part `(A + Aᵀ)/2` on an AMD ordering of the (structurally
@@ -103,6 +105,7 @@ impl LinearSystem {
             solve_mem,
             par,
             preconditioner: None,
+            krylov: Default::default(),
         })
     }
 
@@ -207,7 +210,7 @@ impl LinearSystem {
         rtol: f64,
         max_iterations: usize,
     ) -> Result<usize, crate::gmres::NotConverged> {
-        let Self { matrix, rows, preconditioner, .. } = self;
+        let Self { matrix, rows, preconditioner, krylov, .. } = self;
         let Some(preconditioner) = preconditioner.as_mut().filter(|p| p.factored) else {
             return Err(crate::gmres::NotConverged { relative_residual: f64::NAN, iterations: 0 });
         };
@@ -217,6 +220,7 @@ impl LinearSystem {
             rtol,
             max_iterations,
             max_iterations,
+            krylov,
             |v, y| mul(matrix, rows, v, y),
             |v| preconditioner.apply(v),
         )?;
