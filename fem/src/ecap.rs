@@ -140,7 +140,7 @@ pub fn run_controlled(
         step_limit: STEP_LIMIT_RATIO * h,
     };
     let stroke = scene.stroke;
-    let max_step = settings.increment_ratio * h;
+    let max_step = (settings.increment_ratio * h).max(settings.increment_floor_mm);
     // Floor on the increment so a stalled run ends instead of crawling.
     let min_step = FLOOR_RATIO * max_step;
     let frame_strokes: Vec<f64> = scene.frames.iter().map(|f| f * stroke).collect();

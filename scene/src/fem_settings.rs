@@ -30,6 +30,9 @@ pub struct FemSettings {
     /// Initial and largest piston increment as a fraction of the element size (0.25: a
     /// node crosses at most a quarter element per increment around the corner).
     pub increment_ratio: f64,
+    /// Smallest largest increment, mm (0: none): below the element size where
+    /// `increment_ratio` reaches it, refining the mesh refines space only.
+    pub increment_floor_mm: f64,
     /// Newton convergence: relative residual norm (1e-8).
     pub newton_tolerance: f64,
     /// Newton iterations per increment before a cut-back (12).
@@ -49,6 +52,7 @@ impl Default for FemSettings {
             element_mm: 0.0,
             element: Element::Q4Fbar,
             increment_ratio: 0.25,
+            increment_floor_mm: 0.0,
             newton_tolerance: 1e-8,
             max_newton_iterations: 12,
             max_cutbacks: 8,
@@ -61,6 +65,11 @@ impl Default for FemSettings {
 /// The FEM numerics: ranges the solver accepts.
 pub(crate) fn check(c: &Check, fe: &FemSettings) -> Result<(), CaseError> {
     c.positive("fem.increment_ratio", fe.increment_ratio)?;
+    if !(fe.increment_floor_mm >= 0.0 && fe.increment_floor_mm.is_finite()) {
+        return Err(
+            c.fail("fem.increment_floor_mm", "an increment floor must be zero (none) or positive, in mm")
+        );
+    }
     c.positive("fem.newton_tolerance", fe.newton_tolerance)?;
     if fe.newton_tolerance >= 1.0 {
         return Err(c.fail("fem.newton_tolerance", "a relative tolerance must be below 1"));

@@ -306,13 +306,13 @@ fn digest(r: &RunResult) -> u64 {
 /// friction existed, main 58edb27, and retaken by this test when issue 11 moved the GMRES
 /// preconditioner to single precision, when it limited the Newton step, when it took the
 /// preconditioner's solve and the eigenprojections into its own loops, and when GMRES kept
-/// its preconditioned basis and psi = 45° took half-element increments), and no friction
+/// its preconditioned basis), and no friction
 /// state enters the result (no energy account, which only a run with friction keeps). A deliberate change of the FEM's
 /// numbers must retake the digests (the failure prints them).
 #[test]
 fn issue15_fem_frictionless_is_bitwise_unchanged() {
     for (name, expect, steps) in
-        [("fagan2012-psi45", 0x7894_53cd_800e_c171u64, 53u64), ("fagan2012-psi0", 0xad01_aa1e_385d_3043, 81)]
+        [("fagan2012-psi45", 0x7900_ca74_8ef3_acd2u64, 81u64), ("fagan2012-psi0", 0xad01_aa1e_385d_3043, 81)]
     {
         let case = resolve_case(name).unwrap();
         assert_eq!(case.scene.die_friction, 0.0);
