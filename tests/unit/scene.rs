@@ -322,6 +322,11 @@ fn bad_cases_name_the_field_and_reason() {
             &["regions.abcd"],
         ),
         ("yield_stress_mpa = 400.0", "yield_stress_mpa = 400e6", &["material.yield_stress_mpa"]),
+        (
+            "increment_floor_mm = 0.0625",
+            "increment_floor_mm = -0.1",
+            &["fem.increment_floor_mm", "zero (none) or positive"],
+        ),
     ];
     for (old, new, needles) in cases {
         let msg = error(&with(old, new));

@@ -755,3 +755,25 @@ fn fem_psi0_slip_line_force_and_abcd_strain_quarter_mm() {
     let exact = 2.0 / 3f64.sqrt();
     assert!((e.mean / exact - 1.0).abs() < 0.02, "ABCD strain {:.4} vs {exact:.4}", e.mean);
 }
+
+/// `fem.increment_floor_mm` holds the largest increment at the floor where the element's
+/// `increment_ratio` falls below it: psi = 45° at 2 mm elements (ratio 0.25: 0.5 mm
+/// increments) takes at least the 40 increments of 1 mm the floor allows and fewer than the
+/// 80 of 0.5 mm it would take without the floor (cut-backs come on top of either).
+#[test]
+fn increment_floor_sets_the_largest_increment() {
+    let case = resolve_case("fagan2012-psi45").unwrap();
+    let mut settings = case.fem_settings(ResolutionName::Coarse);
+    settings.element_mm = 2.0;
+    settings.increment_ratio = 0.25;
+    let count = |floor: f64| {
+        let mut s = settings.clone();
+        s.increment_floor_mm = floor;
+        let r = ecap_fem::run(&case.scene, &s, "floor", &Quiet).unwrap();
+        assert_eq!(r.status, Status::Completed, "floor {floor}: {}", r.reason);
+        r.cost.steps
+    };
+    let (none, floored) = (count(0.0), count(1.0));
+    assert!(none >= 80, "without a floor: {none} increments");
+    assert!((40..none).contains(&floored), "floor 1 mm: {floored} increments (without: {none})");
+}
