@@ -3,20 +3,23 @@
 //! `dS/dt = 2G (D - tr(D)/3 I) + W S - S W`, `D = sym(L)`, `W = skew(L)`, `L = grad v`.
 //! `D_zz = 0` but `S_zz` is carried: `dS_zz/dt = -2G tr(D)/3`.
 
+use crate::lanes::Real;
+
 /// Deviatoric stress rate `[xx, yy, zz, xy]` (MPa/s) from the velocity gradient
-/// `l = [dvx/dx, dvx/dy, dvy/dx, dvy/dy]` (1/s) and the deviator `s = [xx, yy, zz, xy]`.
+/// `l = [dvx/dx, dvx/dy, dvy/dx, dvy/dy]` (1/s) and the deviator `s = [xx, yy, zz, xy]`, of
+/// one particle or four ([`Real`]).
 #[inline(always)]
-pub fn stress_rate(l: [f64; 4], s: [f64; 4], shear_modulus: f64) -> [f64; 4] {
+pub(crate) fn stress_rate<T: Real>(l: [T; 4], s: [T; 4], shear_modulus: f64) -> [T; 4] {
     let g2 = 2.0 * shear_modulus;
-    let tr3 = (l[0] + l[3]) / 3.0;
-    let d_xy = 0.5 * (l[1] + l[2]);
+    let tr3 = (l[0] + l[3]) / T::splat(3.0);
+    let d_xy = (l[1] + l[2]) * 0.5;
     // Spin W_xy = (dvx/dy - dvy/dx)/2; (WS - SW)_xx = 2 W_xy S_xy, _xy = W_xy (S_yy - S_xx).
-    let w = 0.5 * (l[1] - l[2]);
+    let w = (l[1] - l[2]) * 0.5;
     [
-        g2 * (l[0] - tr3) + 2.0 * w * s[3],
-        g2 * (l[3] - tr3) - 2.0 * w * s[3],
-        -g2 * tr3,
-        g2 * d_xy + w * (s[1] - s[0]),
+        (l[0] - tr3) * g2 + w * 2.0 * s[3],
+        (l[3] - tr3) * g2 - w * 2.0 * s[3],
+        tr3 * -g2,
+        d_xy * g2 + w * (s[1] - s[0]),
     ]
 }
 

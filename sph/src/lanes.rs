@@ -39,6 +39,10 @@ pub(crate) trait Real:
     fn if_less(self, bound: f64, below: impl Fn() -> Self, above: impl Fn() -> Self) -> Self;
     /// Lane by lane `if self >= 0 { 0 } else { other }`, without a branch.
     fn zero_if_nonnegative(self, other: Self) -> Self;
+    /// Lane by lane `if self <= bound { yes } else { no }` (a NaN lane takes `no`).
+    fn if_le(self, bound: f64, yes: Self, no: Self) -> Self;
+    /// Lane by lane `if self > bound { yes } else { no }` (a NaN lane takes `no`).
+    fn if_gt(self, bound: f64, yes: Self, no: Self) -> Self;
 }
 
 impl Real for f64 {
@@ -75,6 +79,14 @@ impl Real for f64 {
     fn zero_if_nonnegative(self, other: f64) -> f64 {
         // A select, not a branch: the sign of the pair loops' operand alternates at random.
         std::hint::select_unpredictable(self >= 0.0, 0.0, other)
+    }
+    #[inline(always)]
+    fn if_le(self, bound: f64, yes: f64, no: f64) -> f64 {
+        if self <= bound { yes } else { no }
+    }
+    #[inline(always)]
+    fn if_gt(self, bound: f64, yes: f64, no: f64) -> f64 {
+        if self > bound { yes } else { no }
     }
 }
 
@@ -146,6 +158,16 @@ mod avx {
             let zero = unsafe { _mm256_setzero_pd() };
             let m = unsafe { _mm256_cmp_pd::<_CMP_GE_OQ>(self.0, zero) };
             F4(unsafe { _mm256_blendv_pd(other.0, zero, m) })
+        }
+        #[inline(always)]
+        fn if_le(self, bound: f64, yes: F4, no: F4) -> F4 {
+            let m = unsafe { _mm256_cmp_pd::<_CMP_LE_OQ>(self.0, _mm256_set1_pd(bound)) };
+            F4(unsafe { _mm256_blendv_pd(no.0, yes.0, m) })
+        }
+        #[inline(always)]
+        fn if_gt(self, bound: f64, yes: F4, no: F4) -> F4 {
+            let m = unsafe { _mm256_cmp_pd::<_CMP_GT_OQ>(self.0, _mm256_set1_pd(bound)) };
+            F4(unsafe { _mm256_blendv_pd(no.0, yes.0, m) })
         }
     }
 
@@ -257,6 +279,10 @@ mod tests {
             same(Real::powf(a, 2.5), &|x, _| x.powf(2.5));
             same(a.if_less(1.0, || a * 2.0, || b / a), &|x, y| x.if_less(1.0, || x * 2.0, || y / x));
             same(a.zero_if_nonnegative(b), &|x, y| x.zero_if_nonnegative(y));
+            for bound in [0.0, 1.0, 2.0 - 1e-16] {
+                same(a.if_le(bound, a, b), &|x, y| x.if_le(bound, x, y));
+                same(a.if_gt(bound, a, b), &|x, y| x.if_gt(bound, x, y));
+            }
         }
     }
 }

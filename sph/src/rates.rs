@@ -122,6 +122,12 @@ const MIN_CORRECTION_DET: f64 = 0.05;
 /// The identity matrix, row-major.
 pub(crate) const IDENTITY: [f64; 4] = [1.0, 0.0, 0.0, 1.0];
 
+/// [`IDENTITY`] in every lane.
+#[inline(always)]
+fn identity<T: Real>() -> [T; 4] {
+    [T::splat(1.0), T::splat(0.0), T::splat(0.0), T::splat(1.0)]
+}
+
 /// Pressure `p = K (rho/rho0 - 1)`, `sigma M^-1/rho²` (with the correction matrix `minv_of`
 /// of the latest evaluation) and the artificial stress of every particle of `st`.
 pub(crate) fn prepare(ph: &Physics, st: &State, mass: &[f64], minv_of: &[Rate], prep: &mut [Prep]) {
@@ -133,20 +139,20 @@ pub(crate) fn prepare(ph: &Physics, st: &State, mass: &[f64], minv_of: &[Rate], 
     });
 }
 
-/// The stress terms of the momentum sum of a particle of density `rho` and deviator `s`:
-/// `(sigma/rho²) M^-1` (`sigma = S - p I`, `p = K (rho/rho0 - 1)`; `minv` ignored with the
-/// correction off) and the artificial stress `R`.
+/// The stress terms of the momentum sum of a particle of density `rho` and deviator `s`
+/// (or of four, [`Real`]): `(sigma/rho²) M^-1` (`sigma = S - p I`, `p = K (rho/rho0 - 1)`;
+/// `minv` ignored with the correction off) and the artificial stress `R`.
 #[inline(always)]
-pub(crate) fn stress_terms(ph: &Physics, rho: f64, s: [f64; 4], minv: [f64; 4]) -> ([f64; 4], [f64; 3]) {
+pub(crate) fn stress_terms<T: Real>(ph: &Physics, rho: T, s: [T; 4], minv: [T; 4]) -> ([T; 4], [T; 3]) {
     // Equation of state p = K (rho/rho0 - 1).
-    let p = ph.bulk * (rho / ph.rho0 - 1.0);
+    let p = (rho / T::splat(ph.rho0) - T::splat(1.0)) * ph.bulk;
     let sig = [s[0] - p, s[1] - p, s[3]];
-    let inv_r2 = 1.0 / (rho * rho);
+    let inv_r2 = T::splat(1.0) / (rho * rho);
     let [xx, yy, xy] = [sig[0] * inv_r2, sig[1] * inv_r2, sig[2] * inv_r2];
-    let m = if ph.correct { minv } else { IDENTITY };
+    let m = if ph.correct { minv } else { identity() };
     (
         [xx * m[0] + xy * m[2], xx * m[1] + xy * m[3], xy * m[0] + yy * m[2], xy * m[1] + yy * m[3]],
-        if ph.eps_as > 0.0 { artificial_stress(sig, rho, ph.eps_as) } else { [0.0; 3] },
+        if ph.eps_as > 0.0 { artificial_stress(sig, rho, ph.eps_as) } else { [T::splat(0.0); 3] },
     )
 }
 
@@ -418,28 +424,42 @@ fn half_pair_sums<const WENDLAND: bool>(
 
 /// The corrected velocity gradient `L M^-1`, the continuity rate and `M^-1` of a particle of
 /// density `rho` from its kinematic sums (uncorrected, and `M^-1 = I`, with the correction
-/// off or a nearly singular `M`).
+/// off or a nearly singular `M`), or of four ([`Real`]; the test a select).
 #[inline(always)]
-pub(crate) fn corrected_gradient(ph: &Physics, rho: f64, k: &KinSums) -> ([f64; 4], f64, [f64; 4]) {
-    let (mut l, mut drho, mc) = (k.l, k.drho, k.mc);
-    let mut minv = IDENTITY;
-    if ph.correct {
-        // Corrected gradient L M^-1: exact for linear velocity fields, also at the surface;
-        // the continuity equation then uses the same divergence, drho/dt = -rho tr(L).
-        let det = mc[0] * mc[3] - mc[1] * mc[2];
-        if det > MIN_CORRECTION_DET {
-            let inv = [mc[3] / det, -mc[1] / det, -mc[2] / det, mc[0] / det];
-            minv = inv;
-            l = [
-                l[0] * inv[0] + l[1] * inv[2],
-                l[0] * inv[1] + l[1] * inv[3],
-                l[2] * inv[0] + l[3] * inv[2],
-                l[2] * inv[1] + l[3] * inv[3],
-            ];
-            drho = -rho * (l[0] + l[3]);
-        }
+pub(crate) fn corrected_gradient<T: Real>(ph: &Physics, rho: T, k: &KinSumsOf<T>) -> ([T; 4], T, [T; 4]) {
+    let (l, drho, mc) = (k.l, k.drho, k.mc);
+    let id = identity::<T>();
+    if !ph.correct {
+        return (l, drho, id);
     }
-    (l, drho, minv)
+    // Corrected gradient L M^-1: exact for linear velocity fields, also at the surface;
+    // the continuity equation then uses the same divergence, drho/dt = -rho tr(L).
+    let det = mc[0] * mc[3] - mc[1] * mc[2];
+    let inv = [mc[3] / det, -mc[1] / det, -mc[2] / det, mc[0] / det];
+    let lc = [
+        l[0] * inv[0] + l[1] * inv[2],
+        l[0] * inv[1] + l[1] * inv[3],
+        l[2] * inv[0] + l[3] * inv[2],
+        l[2] * inv[1] + l[3] * inv[3],
+    ];
+    let drho_c = -rho * (lc[0] + lc[3]);
+    // Written out: a closure around lane operations would not inherit the caller's AVX2.
+    let m = MIN_CORRECTION_DET;
+    (
+        [
+            det.if_gt(m, lc[0], l[0]),
+            det.if_gt(m, lc[1], l[1]),
+            det.if_gt(m, lc[2], l[2]),
+            det.if_gt(m, lc[3], l[3]),
+        ],
+        det.if_gt(m, drho_c, drho),
+        [
+            det.if_gt(m, inv[0], id[0]),
+            det.if_gt(m, inv[1], id[1]),
+            det.if_gt(m, inv[2], id[2]),
+            det.if_gt(m, inv[3], id[3]),
+        ],
+    )
 }
 
 /// The rates of particle `pa` (deviator `sa`) from its pair sums: the corrected velocity

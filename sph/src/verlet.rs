@@ -38,8 +38,8 @@ use crate::lanes::F4;
 use crate::lanes::{self, Real, each_lane};
 use crate::pair_pass::PairBuffers;
 use crate::rates::{
-    AccSum, KinSums, Pair, Physics, Prep, PrepOf, Rate, corrected_gradient, kinematic_terms, momentum_term,
-    stress_terms,
+    AccSum, KinSums, KinSumsOf, Pair, Physics, Prep, PrepOf, Rate, corrected_gradient, kinematic_terms,
+    momentum_term, stress_terms,
 };
 use crate::state::State;
 use ecap_scene::wilkins_return::radial_return;
@@ -284,7 +284,8 @@ fn kinematic_lanes<T: Real>(
 /// current state only, nothing advanced): `rho_{n+1} = rho_n + dt drho/dt`,
 /// `S_{n+1} = return(S_n + dt dS/dt)`, plastic strain and plastic work `dwp`; then pass B's
 /// records (`rho_{n+1}`, `(sigma_{n+1}/rho²) M^-1` with the current `M^-1`, `R_{n+1}`) and
-/// `rates` (all but `acc`; `vel` is the XSPH correction `eps X` of the next drift).
+/// `rates` (all but `acc`; `vel` is the XSPH correction `eps X` of the next drift). Four
+/// particles at a time on AVX2 (the rest one by one), bitwise as one by one.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn update(
     ph: &Physics,
@@ -297,40 +298,131 @@ pub(crate) fn update(
     prep: &mut [Prep],
     rates: &mut [Rate],
 ) {
-    let (g, hmod, sy0) = (mat.shear_modulus(), mat.hardening_modulus, mat.yield_stress);
+    let avx2 = lanes::avx2();
     let kin = &p.kin;
     st.rho
-        .par_iter_mut()
-        .zip(st.s.par_iter_mut())
-        .zip(eps_p.par_iter_mut())
-        .zip(dwp.par_iter_mut())
-        .zip(prep.par_iter_mut())
-        .zip(rates.par_iter_mut())
+        .par_chunks_mut(4)
+        .zip(st.s.par_chunks_mut(4))
+        .zip(eps_p.par_chunks_mut(4))
+        .zip(dwp.par_chunks_mut(4))
+        .zip(prep.par_chunks_mut(4))
+        .zip(rates.par_chunks_mut(4))
         .enumerate()
-        .with_min_len(256)
-        .for_each(|(i, (((((rho, s), eps), dwp), pr), out))| {
-            let sum = kin.total(i);
-            // L M^-1 (Bonet & Lok), drho/dt = -rho_n tr(L M^-1), and M^-1 at x_{n+1}.
-            let (l, drho, minv) = corrected_gradient(ph, *rho, &sum);
-            // Jaumann rate dS/dt = 2G dev(D) + W S_n - S_n W.
-            let ds = stress_rate(l, *s, ph.shear);
-            if let Some(dt) = dt {
-                // Continuity: rho_{n+1} = rho_n + dt drho/dt.
-                *rho += dt * drho;
-                // Paper eqs. (1)–(6): S_{n+1} = Wilkins return of S_n + dt dS/dt.
-                let sy = sy0 + hmod * *eps;
-                let ret = radial_return(std::array::from_fn(|k| s[k] + dt * ds[k]), sy, g, hmod);
-                *s = ret.deviator;
-                *eps += ret.d_eps_p;
-                // Plastic dissipation (m/rho) (sigma_y + H d_eps_p/2) d_eps_p.
-                *dwp = pr.m / *rho * (sy + 0.5 * hmod * ret.d_eps_p) * ret.d_eps_p;
+        .with_min_len(64)
+        .for_each(|(c, (((((rho, s), eps), dwp), pr), out))| {
+            let mut ps = Particles { rho, s, eps, dwp, prep: pr, rates: out };
+            match (avx2, ps.rho.len()) {
+                #[cfg(target_arch = "x86_64")]
+                // SAFETY: `avx2` says this processor has AVX2.
+                (true, 4) => unsafe { update_avx2(ph, mat, dt, kin, 4 * c, &mut ps) },
+                (_, n) => {
+                    for k in 0..n {
+                        let mut one = ps.one(k);
+                        update_lanes::<f64>(ph, mat, dt, kin, 4 * c + k, &mut one);
+                    }
+                }
             }
-            // Pass B's stress terms: p = K (rho/rho0 - 1), (sigma/rho²) M^-1, R.
-            let (sr, ra) = stress_terms(ph, *rho, *s, minv);
-            *pr = Prep { rho: *rho, vol: pr.m / *rho, sr, ra, ..*pr };
-            let xs = sum.xs;
-            *out = Rate { acc: out.acc, vel: [ph.xsph * xs[0], ph.xsph * xs[1]], drho, ds, minv };
         });
+}
+
+/// The per-particle state the update reads and writes, of one particle or four.
+struct Particles<'a> {
+    rho: &'a mut [f64],
+    s: &'a mut [[f64; 4]],
+    eps: &'a mut [f64],
+    dwp: &'a mut [f64],
+    prep: &'a mut [Prep],
+    rates: &'a mut [Rate],
+}
+
+impl Particles<'_> {
+    /// Particle `k` alone.
+    fn one(&mut self, k: usize) -> Particles<'_> {
+        Particles {
+            rho: std::slice::from_mut(&mut self.rho[k]),
+            s: std::slice::from_mut(&mut self.s[k]),
+            eps: std::slice::from_mut(&mut self.eps[k]),
+            dwp: std::slice::from_mut(&mut self.dwp[k]),
+            prep: std::slice::from_mut(&mut self.prep[k]),
+            rates: std::slice::from_mut(&mut self.rates[k]),
+        }
+    }
+}
+
+/// [`update_lanes`] on four particles, compiled for AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn update_avx2(
+    ph: &Physics,
+    mat: &Material,
+    dt: Option<f64>,
+    kin: &PairBuffers<KinSums>,
+    first: usize,
+    ps: &mut Particles,
+) {
+    update_lanes::<F4>(ph, mat, dt, kin, first, ps);
+}
+
+/// The update of the `T::LANES` particles `ps` (from particle `first` on), one a lane, with
+/// every branch a select; the return mapping lane by lane (the solvers' shared scalar one).
+#[inline(always)]
+fn update_lanes<T: Real>(
+    ph: &Physics,
+    mat: &Material,
+    dt: Option<f64>,
+    kin: &PairBuffers<KinSums>,
+    first: usize,
+    ps: &mut Particles,
+) {
+    let (g, hmod, sy0) = (mat.shear_modulus(), mat.hardening_modulus, mat.yield_stress);
+    let mut sums = [KinSums::default(); 4];
+    for (k, sum) in sums.iter_mut().enumerate().take(T::LANES) {
+        *sum = kin.total(first + k);
+    }
+    let sum = KinSumsOf::<T> {
+        drho: T::from_lanes(|k| sums[k].drho),
+        l: std::array::from_fn(|i| T::from_lanes(|k| sums[k].l[i])),
+        mc: std::array::from_fn(|i| T::from_lanes(|k| sums[k].mc[i])),
+        xs: [T::splat(0.0); 2],
+    };
+    let mut rho = T::from_lanes(|k| ps.rho[k]);
+    let mut s: [T; 4] = std::array::from_fn(|i| T::from_lanes(|k| ps.s[k][i]));
+    // L M^-1 (Bonet & Lok), drho/dt = -rho_n tr(L M^-1), and M^-1 at x_{n+1}.
+    let (l, drho, minv) = corrected_gradient(ph, rho, &sum);
+    // Jaumann rate dS/dt = 2G dev(D) + W S_n - S_n W.
+    let ds = stress_rate(l, s, ph.shear);
+    if let Some(dt) = dt {
+        // Continuity: rho_{n+1} = rho_n + dt drho/dt.
+        rho = rho + drho * dt;
+        let trial = [s[0] + ds[0] * dt, s[1] + ds[1] * dt, s[2] + ds[2] * dt, s[3] + ds[3] * dt];
+        each_lane!(T, k => {
+            // Paper eqs. (1)–(6): S_{n+1} = Wilkins return of S_n + dt dS/dt.
+            let sy = sy0 + hmod * ps.eps[k];
+            let ret = radial_return(trial.map(|t| t.lane(k)), sy, g, hmod);
+            ps.s[k] = ret.deviator;
+            ps.eps[k] += ret.d_eps_p;
+            // Plastic dissipation (m/rho) (sigma_y + H d_eps_p/2) d_eps_p.
+            ps.dwp[k] = ps.prep[k].m / rho.lane(k) * (sy + 0.5 * hmod * ret.d_eps_p) * ret.d_eps_p;
+        });
+        s = std::array::from_fn(|i| T::from_lanes(|k| ps.s[k][i]));
+    }
+    // Pass B's stress terms: p = K (rho/rho0 - 1), (sigma/rho²) M^-1, R.
+    let (sr, ra) = stress_terms(ph, rho, s, minv);
+    each_lane!(T, k => {
+        let r = rho.lane(k);
+        ps.rho[k] = r;
+        let pr = &mut ps.prep[k];
+        (pr.rho, pr.vol, pr.sr, pr.ra) = (r, pr.m / r, sr.map(|x| x.lane(k)), ra.map(|x| x.lane(k)));
+        let xs = sums[k].xs;
+        let out = &mut ps.rates[k];
+        *out = Rate {
+            acc: out.acc,
+            vel: [ph.xsph * xs[0], ph.xsph * xs[1]],
+            drho: drho.lane(k),
+            ds: ds.map(|x| x.lane(k)),
+            minv: minv.map(|x| x.lane(k)),
+        };
+    });
 }
 
 /// Step 4, pass B: the momentum sum of every particle over the pairs pass A kept, into
@@ -453,6 +545,96 @@ mod tests {
     use crate::kernel::SmoothingKernel;
     use crate::rates::{IDENTITY, RateBuffers, pair_pass, prepare};
     use ecap_scene::Kernel;
+
+    /// The update four particles at a time is the update one by one, bit for bit: density,
+    /// deviator, plastic strain and work, pass B's records and the rates, with particles that
+    /// yield, in tension (artificial stress) and isolated (no correction), and a tail of
+    /// particles past the last four.
+    #[test]
+    fn update_in_lanes_is_the_update_one_by_one() {
+        let (dx, nx, ny) = (0.1, 20, 30);
+        let kernel = SmoothingKernel::new(Kernel::WendlandC2, 1.3 * dx);
+        let ph = Physics {
+            kernel,
+            bulk: 150_000.0,
+            shear: 46_000.0,
+            rho0: 8.96e-9,
+            c: 4.5e6,
+            alpha: 1.0,
+            beta: 1.0,
+            eps_as: 0.3,
+            n_as: 4.0,
+            n_as_int: Some(4),
+            inv_w_dx: 1.0 / kernel.value(dx),
+            xsph: 0.5,
+            correct: true,
+        };
+        let mut seed = 5u64;
+        let mut u = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        // The lattice, then three isolated particles (n = 603: a tail of three).
+        let mut x: Vec<Vec2> = (0..nx * ny)
+            .map(|k| [(k % nx) as f64 * dx + 0.2 * dx * u(), (k / nx) as f64 * dx + 0.2 * dx * u()])
+            .collect();
+        x.extend((0..3).map(|k| [10.0 + k as f64, -10.0]));
+        let n = x.len();
+        let st = State {
+            v: (0..n).map(|_| [1e4 * u(), 1e4 * u()]).collect(),
+            rho: (0..n).map(|_| ph.rho0 * (1.0 + 2e-3 * u())).collect(),
+            s: (0..n).map(|_| [300.0 * u(), 300.0 * u(), 300.0 * u(), 300.0 * u()]).collect(),
+            x,
+        };
+        let mass: Vec<f64> = (0..n).map(|_| ph.rho0 * dx * dx * (1.0 + 0.2 * u())).collect();
+        let mat = Material {
+            density: ph.rho0,
+            youngs_modulus: 124_000.0,
+            poisson_ratio: 0.33,
+            yield_stress: 250.0,
+            hardening_modulus: 1_000.0,
+        };
+        let mut nl = NeighbourList::new(n, kernel.support() * 1.1, 64);
+        nl.rebuild(&st.x).unwrap();
+        let mut passes = Passes::default();
+        let mut prep = vec![Prep::default(); n];
+        gather(&st, &mass, &mut prep);
+        kinematic_pass(&ph, &nl, &prep, &mut passes);
+        let eps0: Vec<f64> = (0..n).map(|_| 0.01 * (u() + 0.5)).collect();
+        let dt = Some(2e-6);
+
+        let (mut st4, mut eps4, mut dwp4, mut prep4) = (st.clone(), eps0.clone(), vec![0.0; n], prep.clone());
+        let mut rates4 = vec![Rate::default(); n];
+        update(&ph, &mat, dt, &passes, &mut st4, &mut eps4, &mut dwp4, &mut prep4, &mut rates4);
+
+        let (mut st1, mut eps1, mut dwp1, mut prep1) = (st.clone(), eps0.clone(), vec![0.0; n], prep.clone());
+        let mut rates1 = vec![Rate::default(); n];
+        for i in 0..n {
+            let mut one = Particles {
+                rho: std::slice::from_mut(&mut st1.rho[i]),
+                s: std::slice::from_mut(&mut st1.s[i]),
+                eps: std::slice::from_mut(&mut eps1[i]),
+                dwp: std::slice::from_mut(&mut dwp1[i]),
+                prep: std::slice::from_mut(&mut prep1[i]),
+                rates: std::slice::from_mut(&mut rates1[i]),
+            };
+            update_lanes::<f64>(&ph, &mat, dt, &passes.kin, i, &mut one);
+        }
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(st4, st1);
+        assert_eq!(bits(&eps4), bits(&eps1));
+        assert_eq!(bits(&dwp4), bits(&dwp1));
+        assert_eq!(rates4, rates1);
+        for (p, q) in prep4.iter().zip(&prep1) {
+            assert_eq!((p.rho, p.vol, p.sr, p.ra), (q.rho, q.vol, q.sr, q.ra));
+        }
+        let yielded = dwp4.iter().filter(|&&w| w > 0.0).count();
+        let tension = prep4.iter().filter(|p| p.ra != [0.0; 3]).count();
+        let plain = rates4.iter().filter(|r| r.minv == IDENTITY).count();
+        assert!(yielded > n / 10 && yielded < n, "yielded {yielded} of {n}");
+        assert!(tension > n / 10, "in tension {tension} of {n}");
+        assert_eq!(plain, 3, "the isolated particles go uncorrected");
+    }
 
     /// Passes A and B over several blocks compute what the one-pass rates of the
     /// predictor–corrector compute from the same state and correction matrix: the same
