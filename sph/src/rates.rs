@@ -187,15 +187,20 @@ impl std::ops::AddAssign for KinSums {
     }
 }
 
-impl<T: Real> KinSumsOf<T> {
-    /// Lane `k`.
+impl KinSums {
+    /// Adds lane `k` of the pair terms `o`, as `+=` adds sums; the XSPH terms only
+    /// `with_xsph` (off, they are +0 and the sums stay +0, so nothing is lost by not adding).
     #[inline(always)]
-    pub fn lane(&self, k: usize) -> KinSums {
-        KinSumsOf {
-            drho: self.drho.lane(k),
-            l: self.l.map(|x| x.lane(k)),
-            mc: self.mc.map(|x| x.lane(k)),
-            xs: self.xs.map(|x| x.lane(k)),
+    pub fn add_lane<T: Real>(&mut self, o: &KinSumsOf<T>, k: usize, with_xsph: bool) {
+        if with_xsph {
+            for i in 0..2 {
+                self.xs[i] += o.xs[i].lane(k);
+            }
+        }
+        self.drho += o.drho.lane(k);
+        for i in 0..4 {
+            self.l[i] += o.l[i].lane(k);
+            self.mc[i] += o.mc[i].lane(k);
         }
     }
 }
