@@ -482,6 +482,42 @@ fn finish(ph: &Physics, pa: &Prep, sa: [f64; 4], sum: Sums) -> Rate {
     }
 }
 
+/// What the pair passes' tests share: the constants of copper at spacing `dx`, and a
+/// reproducible uniform random number generator.
+#[cfg(test)]
+pub(crate) mod fixtures {
+    use super::Physics;
+    use crate::kernel::SmoothingKernel;
+
+    /// The pair constants of copper (K, G, rho0, c of the fagan2012 cases) with viscosity,
+    /// artificial stress and the corrected gradient on, XSPH at `xsph`.
+    pub fn physics(kernel: SmoothingKernel, dx: f64, xsph: f64) -> Physics {
+        Physics {
+            kernel,
+            bulk: 150_000.0,
+            shear: 46_000.0,
+            rho0: 8.96e-9,
+            c: 4.5e6,
+            alpha: 1.0,
+            beta: 1.0,
+            eps_as: 0.3,
+            n_as: 4.0,
+            n_as_int: Some(4),
+            inv_w_dx: 1.0 / kernel.value(dx),
+            xsph,
+            correct: true,
+        }
+    }
+
+    /// Uniform numbers in [-1/2, 1/2) from a linear congruential generator seeded `seed`.
+    pub fn uniform(mut seed: u64) -> impl FnMut() -> f64 {
+        move || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -498,27 +534,10 @@ mod tests {
         let (dx, nx, ny) = (0.1, 30, 40);
         let h = 1.3 * dx;
         let kernel = SmoothingKernel::new(Kernel::WendlandC2, h);
-        let ph = Physics {
-            kernel,
-            bulk: 150_000.0,
-            shear: 46_000.0,
-            rho0: 8.96e-9,
-            c: 4.5e6,
-            alpha: 1.0,
-            beta: 1.0,
-            eps_as: 0.3,
-            n_as: 4.0,
-            n_as_int: Some(4),
-            inv_w_dx: 1.0 / kernel.value(dx),
-            xsph: 0.0,
-            correct: true,
-        };
+        let ph = fixtures::physics(kernel, dx, 0.0);
         let g = [0.3, -1.1, 0.7, -0.5];
-        let mut s = 7u64;
-        let mut jitter = || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            ((s >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 0.2 * dx
-        };
+        let mut u = fixtures::uniform(7);
+        let mut jitter = || u() * 0.2 * dx;
         let x: Vec<Vec2> = (0..nx * ny)
             .map(|k| [(k % nx) as f64 * dx + jitter(), (k / nx) as f64 * dx + jitter()])
             .collect();

@@ -544,7 +544,7 @@ pub(crate) fn kick(dt: f64, v: &mut Vec2, end: &Rate) {
 mod tests {
     use super::*;
     use crate::kernel::SmoothingKernel;
-    use crate::rates::{IDENTITY, RateBuffers, pair_pass, prepare};
+    use crate::rates::{IDENTITY, RateBuffers, fixtures, pair_pass, prepare};
     use ecap_scene::Kernel;
 
     /// The update four particles at a time is the update one by one, bit for bit: density,
@@ -555,26 +555,8 @@ mod tests {
     fn update_in_lanes_is_the_update_one_by_one() {
         let (dx, nx, ny) = (0.1, 20, 30);
         let kernel = SmoothingKernel::new(Kernel::WendlandC2, 1.3 * dx);
-        let ph = Physics {
-            kernel,
-            bulk: 150_000.0,
-            shear: 46_000.0,
-            rho0: 8.96e-9,
-            c: 4.5e6,
-            alpha: 1.0,
-            beta: 1.0,
-            eps_as: 0.3,
-            n_as: 4.0,
-            n_as_int: Some(4),
-            inv_w_dx: 1.0 / kernel.value(dx),
-            xsph: 0.5,
-            correct: true,
-        };
-        let mut seed = 5u64;
-        let mut u = || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let ph = fixtures::physics(kernel, dx, 0.5);
+        let mut u = fixtures::uniform(5);
         // The lattice, then three isolated particles (n = 603: a tail of three).
         let mut x: Vec<Vec2> = (0..nx * ny)
             .map(|k| [(k % nx) as f64 * dx + 0.2 * dx * u(), (k / nx) as f64 * dx + 0.2 * dx * u()])
@@ -649,26 +631,8 @@ mod tests {
         for kind in [Kernel::WendlandC2, Kernel::CubicSpline] {
             let (dx, nx, ny) = (0.1, 30, 40);
             let kernel = SmoothingKernel::new(kind, 1.3 * dx);
-            let ph = Physics {
-                kernel,
-                bulk: 150_000.0,
-                shear: 46_000.0,
-                rho0: 8.96e-9,
-                c: 4.5e6,
-                alpha: 1.0,
-                beta: 1.0,
-                eps_as: 0.3,
-                n_as: 4.0,
-                n_as_int: Some(4),
-                inv_w_dx: 1.0 / kernel.value(dx),
-                xsph: 0.5,
-                correct: true,
-            };
-            let mut seed = 11u64;
-            let mut u = || {
-                seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-                (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-            };
+            let ph = fixtures::physics(kernel, dx, 0.5);
+            let mut u = fixtures::uniform(11);
             let n = nx * ny;
             let x: Vec<Vec2> = (0..n)
                 .map(|k| [(k % nx) as f64 * dx + 0.2 * dx * u(), (k / nx) as f64 * dx + 0.2 * dx * u()])
