@@ -17,7 +17,7 @@
 //! 4. pass B at `x_{n+1}`: `a_{n+1}` from `sigma_{n+1} = S_{n+1} - p(rho_{n+1}) I` with the
 //!    current `M^-1` (pass A's), the artificial stress of `sigma_{n+1}`, the Monaghan
 //!    viscosity of `v_{n+1/2}`, and the wall contact at `(x_{n+1}, v_{n+1/2}, t_{n+1})`;
-//! 5. kick: `v_{n+1} = v_{n+1/2} + dt/2 a_{n+1}` (in the step's totals, which read it).
+//! 5. kick: `v_{n+1} = v_{n+1/2} + dt/2 a_{n+1}`.
 //!
 //! Why: on the linear elastic wave system (`v' = div sigma / rho`, `sigma' = C : grad v`)
 //! steps 1–5 are the Störmer–Verlet scheme with `sigma` as the position, which is
@@ -532,12 +532,12 @@ fn momentum_lanes<T: Real>(
     });
 }
 
-/// Step 5 for one particle: the kick `v_{n+1} = v_{n+1/2} + dt/2 a_{n+1}` (the per-step
-/// totals give it, as they read `v_{n+1}`: one pass over the particles).
-#[inline(always)]
-pub(crate) fn kick(dt: f64, v: &mut Vec2, end: &Rate) {
+/// Step 5 for every particle: the kick `v_{n+1} = v_{n+1/2} + dt/2 a_{n+1}`.
+pub(crate) fn kick(dt: f64, v: &mut [Vec2], end: &[Rate]) {
     let h = 0.5 * dt;
-    *v = [v[0] + h * end.acc[0], v[1] + h * end.acc[1]];
+    v.par_iter_mut().zip(end.par_iter()).with_min_len(1024).for_each(|(v, k)| {
+        *v = [v[0] + h * k.acc[0], v[1] + h * k.acc[1]];
+    });
 }
 
 #[cfg(test)]

@@ -277,11 +277,8 @@ impl Simulation {
         self.steps += 1;
         // Per-step totals in fixed chunks, added in chunk order (thread-count independent),
         // with the largest displacement since the last rebuild (the next step's skin test).
-        // Störmer–Verlet's last kick is the totals' (the end rates are `k1` after the swap).
-        let kick = (self.integrator == Integrator::Verlet).then_some((dt, &self.k1[..]));
         let tot = totals::step_totals(
-            &mut self.now,
-            kick,
+            &self.now,
             self.neighbours.built_at(),
             &self.mass,
             &self.plastic_increment,

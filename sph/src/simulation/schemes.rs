@@ -101,9 +101,10 @@ impl Simulation {
         )?;
         self.power2 = Powers::new(work, touch.power, touch.spring, touch.friction);
         let t5 = Instant::now();
-        // Step 5, v_{n+1} = v_{n+1/2} + dt/2 a_{n+1}, is the step's last: the per-step totals
-        // kick each particle before they read it (one pass over the particles, not two).
-        self.timers[Stage::Integrate as usize] += (t1 - t0).as_secs_f64();
+        // Step 5: v_{n+1} = v_{n+1/2} + dt/2 a_{n+1}.
+        verlet::kick(dt, &mut self.now.v, &self.k2);
+        let t6 = Instant::now();
+        self.timers[Stage::Integrate as usize] += (t1 - t0).as_secs_f64() + (t6 - t5).as_secs_f64();
         self.timers[Stage::Assembly as usize] += (t2 - t1).as_secs_f64() + (t4 - t3).as_secs_f64();
         self.timers[Stage::Stress as usize] += (t3 - t2).as_secs_f64();
         self.timers[Stage::Contact as usize] += (t5 - t4).as_secs_f64();

@@ -2,9 +2,7 @@
 //! largest speed and displacement since the neighbour list was built, finiteness), in fixed
 //! chunks added in chunk order: the result does not depend on the thread count.
 
-use crate::rates::Rate;
 use crate::state::State;
-use crate::verlet;
 use ecap_scene::Vec2;
 use rayon::prelude::*;
 
@@ -35,43 +33,36 @@ pub(super) struct StepTotals {
 }
 
 /// The totals of the particles of state `st` (the neighbour list built at `built_at`) and
-/// mass `m`, with this step's plastic work per particle `dwp` added to `plastic_work` chunk
-/// by chunk; with `kick = Some((dt, end))`, each particle's Störmer–Verlet kick with the
-/// step's end rates `end` first ([`verlet::kick`]: the totals are of `v_{n+1}`).
+/// mass `m`, with this step's plastic work per particle `dwp` added
+/// to `plastic_work` chunk by chunk.
 pub(super) fn step_totals(
-    st: &mut State,
-    kick: Option<(f64, &[Rate])>,
+    st: &State,
     built_at: &[Vec2],
     m: &[f64],
     dwp: &[f64],
     plastic_work: &mut f64,
 ) -> StepTotals {
-    let State { x, v, rho, .. } = st;
-    let parts: Vec<Chunk> = v
-        .par_chunks_mut(TOTALS_CHUNK)
-        .zip(x.par_chunks(TOTALS_CHUNK))
-        .zip(built_at.par_chunks(TOTALS_CHUNK))
-        .zip(rho.par_chunks(TOTALS_CHUNK))
-        .zip(m.par_chunks(TOTALS_CHUNK))
-        .zip(dwp.par_chunks(TOTALS_CHUNK))
-        .enumerate()
-        .map(|(c, (((((v, x), x0), rho), m), dwp))| {
-            let mut t = Chunk { finite: true, ..Chunk::default() };
-            for a in 0..v.len() {
-                if let Some((dt, end)) = kick {
-                    verlet::kick(dt, &mut v[a], &end[c * TOTALS_CHUNK + a]);
+    let parts: Vec<Chunk> =
+        st.v.par_chunks(TOTALS_CHUNK)
+            .zip(st.x.par_chunks(TOTALS_CHUNK))
+            .zip(built_at.par_chunks(TOTALS_CHUNK))
+            .zip(st.rho.par_chunks(TOTALS_CHUNK))
+            .zip(m.par_chunks(TOTALS_CHUNK))
+            .zip(dwp.par_chunks(TOTALS_CHUNK))
+            .map(|(((((v, x), x0), rho), m), dwp)| {
+                let mut t = Chunk { finite: true, ..Chunk::default() };
+                for a in 0..v.len() {
+                    let v2 = v[a][0] * v[a][0] + v[a][1] * v[a][1];
+                    t.kinetic += 0.5 * m[a] * v2;
+                    t.v2_max = t.v2_max.max(v2);
+                    t.plastic += dwp[a];
+                    let d = [x[a][0] - x0[a][0], x[a][1] - x0[a][1]];
+                    t.d2_max = t.d2_max.max(d[0] * d[0] + d[1] * d[1]);
+                    t.finite &= x[a][0].is_finite() && x[a][1].is_finite() && rho[a].is_finite();
                 }
-                let v2 = v[a][0] * v[a][0] + v[a][1] * v[a][1];
-                t.kinetic += 0.5 * m[a] * v2;
-                t.v2_max = t.v2_max.max(v2);
-                t.plastic += dwp[a];
-                let d = [x[a][0] - x0[a][0], x[a][1] - x0[a][1]];
-                t.d2_max = t.d2_max.max(d[0] * d[0] + d[1] * d[1]);
-                t.finite &= x[a][0].is_finite() && x[a][1].is_finite() && rho[a].is_finite();
-            }
-            t
-        })
-        .collect();
+                t
+            })
+            .collect();
     let (mut kinetic, mut v_max, mut d2_max, mut finite) = (0.0, 0.0f64, 0.0f64, true);
     for t in parts {
         kinetic += t.kinetic;
