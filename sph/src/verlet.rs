@@ -300,7 +300,7 @@ pub(crate) fn update(
     rates: &mut [Rate],
 ) {
     let avx2 = lanes::avx2();
-    let kin = &p.kin;
+    let inputs = UpdateInputs { ph, mat, dt, kin: &p.kin };
     st.rho
         .par_chunks_mut(4)
         .zip(st.s.par_chunks_mut(4))
@@ -315,15 +315,23 @@ pub(crate) fn update(
             match (avx2, ps.rho.len()) {
                 #[cfg(target_arch = "x86_64")]
                 // SAFETY: `avx2` says this processor has AVX2.
-                (true, 4) => unsafe { update_avx2(ph, mat, dt, kin, 4 * c, &mut ps) },
+                (true, 4) => unsafe { update_avx2(&inputs, 4 * c, &mut ps) },
                 (_, n) => {
                     for k in 0..n {
-                        let mut one = ps.one(k);
-                        update_lanes::<f64>(ph, mat, dt, kin, 4 * c + k, &mut one);
+                        update_lanes::<f64>(&inputs, 4 * c + k, &mut ps.one(k));
                     }
                 }
             }
         });
+}
+
+/// What the update reads besides the particles: the pair constants, the material, the step
+/// (`None`: the rates only) and pass A's sums.
+struct UpdateInputs<'a> {
+    ph: &'a Physics,
+    mat: &'a Material,
+    dt: Option<f64>,
+    kin: &'a PairBuffers<KinSums>,
 }
 
 /// The per-particle state the update reads and writes, of one particle or four.
@@ -353,28 +361,15 @@ impl Particles<'_> {
 /// [`update_lanes`] on four particles, compiled for AVX2.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn update_avx2(
-    ph: &Physics,
-    mat: &Material,
-    dt: Option<f64>,
-    kin: &PairBuffers<KinSums>,
-    first: usize,
-    ps: &mut Particles,
-) {
-    update_lanes::<F4>(ph, mat, dt, kin, first, ps);
+fn update_avx2(inputs: &UpdateInputs, first: usize, ps: &mut Particles) {
+    update_lanes::<F4>(inputs, first, ps);
 }
 
 /// The update of the `T::LANES` particles `ps` (from particle `first` on), one a lane, with
 /// every branch a select; the return mapping lane by lane (the solvers' shared scalar one).
 #[inline(always)]
-fn update_lanes<T: Real>(
-    ph: &Physics,
-    mat: &Material,
-    dt: Option<f64>,
-    kin: &PairBuffers<KinSums>,
-    first: usize,
-    ps: &mut Particles,
-) {
+fn update_lanes<T: Real>(inputs: &UpdateInputs, first: usize, ps: &mut Particles) {
+    let UpdateInputs { ph, mat, dt, kin } = *inputs;
     let (g, hmod, sy0) = (mat.shear_modulus(), mat.hardening_modulus, mat.yield_stress);
     let mut sums = [KinSums::default(); 4];
     for (k, sum) in sums.iter_mut().enumerate().take(T::LANES) {
@@ -592,16 +587,17 @@ mod tests {
 
         let (mut st1, mut eps1, mut dwp1, mut prep1) = (st.clone(), eps0.clone(), vec![0.0; n], prep.clone());
         let mut rates1 = vec![Rate::default(); n];
+        let inputs = UpdateInputs { ph: &ph, mat: &mat, dt, kin: &passes.kin };
+        let mut all = Particles {
+            rho: &mut st1.rho,
+            s: &mut st1.s,
+            eps: &mut eps1,
+            dwp: &mut dwp1,
+            prep: &mut prep1,
+            rates: &mut rates1,
+        };
         for i in 0..n {
-            let mut one = Particles {
-                rho: std::slice::from_mut(&mut st1.rho[i]),
-                s: std::slice::from_mut(&mut st1.s[i]),
-                eps: std::slice::from_mut(&mut eps1[i]),
-                dwp: std::slice::from_mut(&mut dwp1[i]),
-                prep: std::slice::from_mut(&mut prep1[i]),
-                rates: std::slice::from_mut(&mut rates1[i]),
-            };
-            update_lanes::<f64>(&ph, &mat, dt, &passes.kin, i, &mut one);
+            update_lanes::<f64>(&inputs, i, &mut all.one(i));
         }
         let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
         assert_eq!(st4, st1);
