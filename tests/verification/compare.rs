@@ -4,7 +4,6 @@
 use ecap_scene::{Quiet, ResolutionName, Status};
 
 #[test]
-#[ignore = "runs both solvers on the coarse psi = 45° case: about 15 min on 2 cores"]
 fn coarse_psi45_benchmark_gate_and_metrics() {
     let case = ecap_scene::resolve_case("fagan2012-psi45").expect("bundled case");
     let name = case.file.name.clone();
